@@ -1,0 +1,1 @@
+"""Pieces shared by every unit: variable declarations, validation, implicit stepping, FMI harness."""

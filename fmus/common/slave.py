@@ -1,0 +1,197 @@
+"""Generic pythonfmu adapter: turns a :class:`~.unit.UnitModel` into an FMI 2.0 CS slave.
+
+The adapter holds no physics. It registers the unit's declared parameters, inputs, outputs and
+states as FMI variables, builds the model (validating parameters) when initialization ends,
+and on each ``fmi2DoStep`` checks the inputs, advances the state vector and evaluates outputs.
+
+Errors are logged with category ``logStatusError``, the message naming the variable, its value
+and its limit. pythonfmu 0.7.0 offers a Python slave only two ways to fail a call: return
+False from ``do_step`` (``fmi2Discard``) or raise (``fmi2Fatal``, every exception). So:
+
+* a bad input or a failed internal step makes ``fmi2DoStep`` return ``fmi2Discard`` and leaves
+  the state at the last good communication point: the master can retry with a smaller step
+  or stop with a readable message;
+* bad parameters make ``fmi2ExitInitializationMode`` fail (``fmi2Fatal``), since no state
+  exists to continue from. The host process survives either way.
+
+FMU state: ``fmi2GetFMUstate`` captures time, the full state vector, inputs, parameters and the
+last outputs, so a rollback (iterative coupling) restores the unit exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import numpy as np
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from .errors import InvalidValueError, StepFailedError
+from .unit import UnitModel
+from .variables import Param
+
+_FMI_TYPE = {float: Real, int: Integer, bool: Boolean}
+
+# pythonfmu 0.7.0's C loader (findClass) imports the entry script, executes its source once
+# more and then releases a reference it does not own to the script module's globals, on every
+# fmi2Instantiate. An entry script that defines no functions has nothing else holding that
+# dict, so it is freed and the next instantiation in the process fails ("module has no
+# attribute"). The entry script calls this each time it is executed, taking back the reference.
+_ENTRY_MODULE_GLOBALS: list[dict[str, Any]] = []
+
+
+def retain_entry_globals(module_globals: dict[str, Any]) -> None:
+    """Keep one more reference to the entry script's globals (see above)."""
+    _ENTRY_MODULE_GLOBALS.append(module_globals)
+
+
+class UnitSlave(Fmi2Slave):
+    """Base class of the three unit slaves; a subclass only sets ``MODEL``."""
+
+    MODEL: ClassVar[type[UnitModel]]
+    author = "nibble project"
+    license = "MIT"
+    version = "0.1.0"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        model = self.MODEL
+        self.modelName = model.MODEL_NAME
+        self.description = model.DESCRIPTION
+        self.default_experiment = DefaultExperiment(
+            start_time=0.0, stop_time=model.DEFAULT_STOP, step_size=model.DEFAULT_STEP
+        )
+        self._parameters: dict[str, Any] = {p.name: p.default for p in model.PARAMETERS}
+        self._inputs: dict[str, float] = model.default_inputs()
+        self._outputs: dict[str, float] = {s.name: s.start for s in model.OUTPUTS}
+        self._state_names = tuple(s.name for s in model.STATES)
+        self._time = 0.0
+        self._x: np.ndarray = np.zeros(len(model.STATES))
+        self._model: UnitModel | None = None
+        self._model_stale = True
+        for p in model.PARAMETERS:
+            self._register_parameter(p)
+        for s in model.INPUTS:
+            self.register_variable(
+                Real(
+                    s.name,
+                    causality=Fmi2Causality.input,
+                    variability=Fmi2Variability.continuous,
+                    description=f"{s.description} [{s.unit}]",
+                    getter=lambda n=s.name: self._inputs[n],
+                    setter=lambda v, n=s.name: self._inputs.__setitem__(n, float(v)),
+                )
+            )
+        for s in model.OUTPUTS:
+            self.register_variable(
+                Real(
+                    s.name,
+                    causality=Fmi2Causality.output,
+                    variability=Fmi2Variability.continuous,
+                    initial=Fmi2Initial.calculated,
+                    description=f"{s.description} [{s.unit}]",
+                    getter=lambda n=s.name: self._outputs[n],
+                )
+            )
+        output_names = {s.name for s in model.OUTPUTS}
+        for i, s in enumerate(model.STATES):
+            if s.name in output_names:
+                continue  # already visible as an output
+            self.register_variable(
+                Real(
+                    s.name,
+                    causality=Fmi2Causality.local,
+                    variability=Fmi2Variability.continuous,
+                    initial=Fmi2Initial.calculated,
+                    description=f"state: {s.description} [{s.unit}]",
+                    getter=lambda i=i: float(self._x[i]),
+                )
+            )
+
+    # --- variables -------------------------------------------------------------------------
+
+    def _register_parameter(self, p: Param) -> None:
+        variable_type = _FMI_TYPE[p.kind]
+        self.register_variable(
+            variable_type(
+                p.name,
+                causality=Fmi2Causality.parameter,
+                variability=Fmi2Variability.tunable if p.tunable else Fmi2Variability.fixed,
+                description=f"{p.description} [{p.unit}]",
+                getter=lambda n=p.name: self._parameters[n],
+                setter=lambda v, n=p.name: self._set_parameter(n, v),
+            )
+        )
+
+    def _set_parameter(self, name: str, value: Any) -> None:
+        self._parameters[name] = value
+        self._model_stale = True
+
+    # --- FMI calls -------------------------------------------------------------------------
+
+    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
+        self._time = float(start_time)
+
+    def exit_initialization_mode(self) -> None:
+        self._guarded(self._initialize)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        try:
+            self._step(current_time, step_size)
+        except (InvalidValueError, StepFailedError) as error:
+            self.log(f"{self.instance_name} at t = {current_time:.6g} s: {error}", Fmi2Status.error)
+            return False
+        return True
+
+    def _initialize(self) -> None:
+        self._model = self.MODEL(self._parameters)
+        self._model_stale = False
+        self._model.check_inputs(self._inputs)
+        self._x = np.asarray(self._model.initial_state(self._time, self._inputs), dtype=float)
+        self._outputs = self._model.outputs(self._time, self._x, self._inputs)
+
+    def _step(self, current_time: float, step_size: float) -> None:
+        if self._model is None or self._model_stale:  # a tunable parameter changed
+            self._model = self.MODEL(self._parameters)
+            self._model_stale = False
+        if not (math.isfinite(step_size) and step_size > 0.0):
+            raise InvalidValueError("communicationStepSize", step_size, "a finite number > 0 s")
+        self._model.check_inputs(self._inputs)
+        x = self._model.step(current_time, self._x, self._inputs, step_size)
+        if not np.all(np.isfinite(x)):
+            bad = self._state_names[int(np.argmin(np.isfinite(x)))]
+            raise StepFailedError(f"state {bad} became non-finite; try a smaller communication step")
+        self._x = x
+        self._time = current_time + step_size
+        self._outputs = self._model.outputs(self._time, self._x, self._inputs)
+
+    def _guarded(self, call: Any, *args: Any) -> None:
+        """Run ``call``; log a readable message before the exception reaches the host."""
+        try:
+            call(*args)
+        except (InvalidValueError, StepFailedError) as error:
+            self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
+            raise
+
+    # --- FMU state ---------------------------------------------------------------------------
+
+    def _get_fmu_state(self) -> dict[str, Any]:
+        return {
+            "time": self._time,
+            "x": [float(v) for v in self._x],
+            "inputs": dict(self._inputs),
+            "parameters": dict(self._parameters),
+            "outputs": dict(self._outputs),
+        }
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        parameters_changed = state["parameters"] != self._parameters
+        self._time = float(state["time"])
+        self._x = np.array(state["x"], dtype=float)
+        self._inputs = dict(state["inputs"])
+        self._parameters = dict(state["parameters"])
+        self._outputs = dict(state["outputs"])
+        if parameters_changed or self._model is None:
+            self._model = self.MODEL(self._parameters)
+        self._model_stale = False

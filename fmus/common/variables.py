@@ -1,0 +1,122 @@
+"""Declarations of a unit's parameters, inputs and outputs, with SI units and limits.
+
+A unit model lists its variables once, as tuples of :class:`Param` and :class:`Signal`; the FMI
+adapter, the modelDescription post-processing, the SSP files and the master all read them from
+there, so a name or a unit is written in exactly one place.
+
+Unit strings follow the FMI/Modelica convention: factors joined by ``.``, one ``/``, integer
+exponents written after the symbol (``N.m/rad``, ``kg.m2``, ``m/s2``). ``"1"`` is dimensionless.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+
+from .errors import InvalidValueError
+
+
+@dataclass(frozen=True)
+class Param:
+    """A physical parameter of a unit.
+
+    ``minimum``/``maximum`` bound the value; ``exclusive_minimum`` makes the lower bound strict
+    (masses, inertias, radii must be > 0; stiffness and damping only >= 0). ``choices`` lists the
+    admissible values of an Integer enumeration such as ``friction_model``.
+    """
+
+    name: str
+    default: float | int | bool
+    unit: str
+    description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_minimum: bool = False
+    choices: tuple[int, ...] | None = None
+    kind: type = float  # float -> FMI Real, int -> Integer, bool -> Boolean
+    tunable: bool = False
+
+    def check(self, value: float | int | bool) -> float | int | bool:
+        """Return ``value`` converted to the parameter's type, or raise naming the limit."""
+        if self.kind is bool:
+            return bool(value)
+        if self.kind is int:
+            if isinstance(value, float) and not value.is_integer():
+                raise InvalidValueError(self.name, value, "an integer")
+            value = int(value)
+            if self.choices is not None and value not in self.choices:
+                raise InvalidValueError(self.name, value, f"one of {list(self.choices)}")
+        else:
+            value = float(value)
+            if not math.isfinite(value):
+                raise InvalidValueError(self.name, value, "a finite number")
+        if self.minimum is not None:
+            if self.exclusive_minimum and not value > self.minimum:
+                raise InvalidValueError(self.name, value, f"> {self.minimum:g} {self.unit}")
+            if not self.exclusive_minimum and not value >= self.minimum:
+                raise InvalidValueError(self.name, value, f">= {self.minimum:g} {self.unit}")
+        if self.maximum is not None and not value <= self.maximum:
+            raise InvalidValueError(self.name, value, f"<= {self.maximum:g} {self.unit}")
+        return value
+
+
+def positive(name: str, default: float, unit: str, description: str, **kw: object) -> Param:
+    """A parameter that must be strictly positive (mass, inertia, radius, stiffness of a joint)."""
+    return Param(name, default, unit, description, minimum=0.0, exclusive_minimum=True, **kw)
+
+
+def non_negative(name: str, default: float, unit: str, description: str, **kw: object) -> Param:
+    """A parameter that must be >= 0 (stiffness, damping, nonuniformity amplitudes)."""
+    return Param(name, default, unit, description, minimum=0.0, **kw)
+
+
+@dataclass(frozen=True)
+class Signal:
+    """An input or output of a unit (FMI causality input/output, variability continuous)."""
+
+    name: str
+    unit: str
+    description: str
+    start: float = 0.0
+    kind: type = float
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """Validated parameter values of one unit, read by attribute: ``p.Isw``."""
+
+    values: Mapping[str, float | int | bool] = field(default_factory=dict)
+
+    def __getattr__(self, name: str) -> float:
+        try:
+            return self.values[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def as_dict(self) -> dict[str, float | int | bool]:
+        return dict(self.values)
+
+
+def resolve_parameters(specs: Iterable[Param], overrides: Mapping[str, object] | None = None) -> ParameterSet:
+    """Defaults of ``specs`` with ``overrides`` applied, each checked against its limits.
+
+    An override naming no parameter is an error too: a misspelt name in a study would
+    otherwise silently run the default.
+    """
+    specs = tuple(specs)
+    by_name = {p.name: p for p in specs}
+    overrides = dict(overrides or {})
+    unknown = sorted(set(overrides) - set(by_name))
+    if unknown:
+        raise InvalidValueError(unknown[0], overrides[unknown[0]], f"one of the parameters {sorted(by_name)}")
+    values = {p.name: p.check(overrides.get(p.name, p.default)) for p in specs}
+    return ParameterSet(values)
+
+
+def check_finite_inputs(signals: Iterable[Signal], values: Mapping[str, float]) -> None:
+    """Raise naming the first input that is NaN or infinite."""
+    for s in signals:
+        v = values[s.name]
+        if not math.isfinite(v):
+            raise InvalidValueError(s.name, v, "a finite number")

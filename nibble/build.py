@@ -1,0 +1,218 @@
+"""Build each unit into ``dist/<Model>.fmu`` with pythonfmu, then complete its modelDescription.
+
+Packaging: a unit's code is shipped inside its FMU as the package ``nibble_<unit>``, a copy of
+``fmus/`` holding only that unit and ``common``. pythonfmu puts every FMU's ``resources/`` on one
+shared ``sys.path`` in a Python host, so a module name used by two FMUs would silently resolve to
+the first FMU's copy; a top-level package name unique per unit avoids that.
+
+pythonfmu writes no units, no limits and no InitialUnknowns, which FMI tools and
+``fmpy.validation.validate_fmu`` need; :func:`complete_model_description` adds them from the
+unit's own declarations (``PARAMETERS``, ``INPUTS``, ``OUTPUTS``, ``STATES``).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import shutil
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from fmus.common.slave import UnitSlave
+from fmus.common.unit import UnitModel
+
+from .fmi_units import base_exponents
+
+REPO = Path(__file__).resolve().parent.parent
+FMUS = REPO / "fmus"
+DIST = REPO / "dist"
+
+#: Files of a unit folder that are development-only (derivation, studies) and stay out of the FMU.
+DEV_ONLY = {"derive.py", "study.py", "bench.py"}
+
+
+@dataclass(frozen=True)
+class UnitSource:
+    """A unit folder (``fmus/<folder>/``) whose ``slave.py`` defines one :class:`UnitSlave`."""
+
+    folder: str
+    source_dir: Path
+    slave_class: type[UnitSlave]
+
+    @property
+    def model(self) -> type[UnitModel]:
+        return self.slave_class.MODEL
+
+    @property
+    def model_name(self) -> str:
+        return self.model.MODEL_NAME
+
+
+def unit_source(package: str) -> UnitSource:
+    """The unit whose adapter is the module ``<package>.slave`` (e.g. ``fmus.tire``)."""
+    module = importlib.import_module(f"{package}.slave")
+    classes = [
+        obj
+        for obj in vars(module).values()
+        if isinstance(obj, type) and issubclass(obj, UnitSlave) and obj is not UnitSlave
+    ]
+    if len(classes) != 1:
+        raise RuntimeError(f"{module.__file__} must define exactly one UnitSlave subclass, found {classes}")
+    source_dir = Path(module.__file__).parent
+    return UnitSource(source_dir.name, source_dir, classes[0])
+
+
+def discover_units(fmus_dir: Path = FMUS) -> list[UnitSource]:
+    """Every ``fmus/<unit>/slave.py`` present, in a stable order."""
+    return [unit_source(f"fmus.{f.parent.name}") for f in sorted(fmus_dir.glob("*/slave.py"))]
+
+
+def _copy_package(source: Path, target: Path) -> None:
+    target.mkdir(parents=True)
+    for f in source.glob("*.py"):
+        if f.name not in DEV_ONLY:
+            shutil.copy2(f, target / f.name)
+
+
+def stage_unit(unit: UnitSource, staging: Path) -> tuple[Path, Path]:
+    """Lay out the FMU's Python sources: the pythonfmu script and the ``nibble_<unit>`` package."""
+    package = staging / f"nibble_{unit.folder}"
+    package.mkdir(parents=True)
+    (package / "__init__.py").write_text(f'"""{unit.model_name} unit of nibble, as shipped in its FMU."""\n')
+    _copy_package(FMUS / "common", package / "common")
+    _copy_package(unit.source_dir, package / unit.folder)
+    script = staging / f"{unit.model_name}.py"
+    # Import only the concrete class: pythonfmu picks the Fmi2Slave subclass found in this module.
+    script.write_text(
+        f'"""pythonfmu entry point of the {unit.model_name} FMU."""\n\n'
+        f"from nibble_{unit.folder}.common.slave import retain_entry_globals\n"
+        f"from nibble_{unit.folder}.{unit.folder}.slave import {unit.slave_class.__name__}\n\n"
+        "retain_entry_globals(globals())  # works around a reference-count bug of the loader\n"
+        f'__all__ = ["{unit.slave_class.__name__}"]\n'
+    )
+    return script, package
+
+
+def build_unit(unit: UnitSource, dist: Path = DIST) -> Path:
+    """Build ``dist/<Model>.fmu`` for one unit and complete its modelDescription."""
+    from pythonfmu.builder import FmuBuilder
+
+    dist.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=f"nibble_build_{unit.folder}_") as tmp:
+        staging = Path(tmp) / "src"
+        script, package = stage_unit(unit, staging)
+        out_dir = Path(tmp) / "out"
+        sys.path.insert(0, str(staging))
+        try:
+            built = FmuBuilder.build_FMU(
+                script,
+                dest=out_dir,
+                project_files=[package],
+                canGetAndSetFMUstate=True,
+                canSerializeFMUstate=True,
+            )
+        finally:
+            sys.path.remove(str(staging))
+            # Forget the staged copies so that a later build imports the sources afresh.
+            package_name = f"nibble_{unit.folder}"
+            for name in [m for m in sys.modules if m.split(".")[0] == package_name]:
+                del sys.modules[name]
+            sys.modules.pop(unit.model_name, None)
+        target = dist / f"{unit.model_name}.fmu"
+        rewrite_model_description(Path(built), target, unit.model)
+    return target
+
+
+def build_all(dist: Path = DIST) -> list[Path]:
+    """Build every unit present; returns the FMU paths."""
+    return [build_unit(unit, dist) for unit in discover_units()]
+
+
+# --- modelDescription completion ----------------------------------------------------------------
+
+_CHILD_ORDER = (
+    "ModelExchange",
+    "CoSimulation",
+    "UnitDefinitions",
+    "TypeDefinitions",
+    "LogCategories",
+    "DefaultExperiment",
+    "VendorAnnotations",
+    "ModelVariables",
+    "ModelStructure",
+)
+
+
+def _unit_definitions(units: set[str]) -> ET.Element:
+    definitions = ET.Element("UnitDefinitions")
+    for name in sorted(units):
+        exponents, factor = base_exponents(name)
+        unit = ET.SubElement(definitions, "Unit", name=name)
+        base = ET.SubElement(unit, "BaseUnit", {k: str(v) for k, v in exponents.items()})
+        if factor != 1.0:
+            base.set("factor", repr(factor))
+    return definitions
+
+
+def complete_model_description(root: ET.Element, model: type[UnitModel]) -> ET.Element:
+    """Add units, limits, InitialUnknowns and explicit variabilities to pythonfmu's XML."""
+    declared = {p.name: p for p in model.PARAMETERS}
+    signals = {s.name: s for s in (*model.INPUTS, *model.OUTPUTS, *model.STATES)}
+    used_units: set[str] = set()
+    variables = root.find("ModelVariables")
+    output_indices = []
+    for index, variable in enumerate(variables, start=1):
+        name = variable.get("name")
+        spec = declared.get(name) or signals.get(name)
+        if spec is None:
+            raise RuntimeError(f"{model.MODEL_NAME}: FMU variable {name} is not declared by the model")
+        if variable.get("causality") == "output":
+            output_indices.append(index)
+        real = variable.find("Real")
+        if real is None:
+            continue
+        if spec.unit not in ("", "1"):
+            real.set("unit", spec.unit)
+            used_units.add(spec.unit)
+        if name in declared:
+            if spec.minimum is not None:
+                real.set("min", repr(float(spec.minimum)))
+            if spec.maximum is not None:
+                real.set("max", repr(float(spec.maximum)))
+    if used_units:
+        root.append(_unit_definitions(used_units))
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    if output_indices:
+        outputs = ET.SubElement(structure, "Outputs")
+        initial = ET.SubElement(structure, "InitialUnknowns")
+        for index in output_indices:
+            ET.SubElement(outputs, "Unknown", index=str(index))
+            ET.SubElement(initial, "Unknown", index=str(index))
+    root[:] = sorted(root, key=lambda child: _CHILD_ORDER.index(child.tag))
+    return root
+
+
+def rewrite_model_description(source: Path, target: Path, model: type[UnitModel]) -> None:
+    """Copy the FMU archive ``source`` to ``target`` with a completed modelDescription (atomic)."""
+    with zipfile.ZipFile(source) as archive:
+        root = ET.fromstring(archive.read("modelDescription.xml"))
+        complete_model_description(root, model)
+        ET.indent(root)
+        xml = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+        fd, tmp_name = tempfile.mkstemp(dir=target.parent, suffix=".fmu.tmp")
+        os.close(fd)
+        try:
+            with zipfile.ZipFile(tmp_name, "w", zipfile.ZIP_DEFLATED) as out:
+                for item in archive.infolist():
+                    data = xml if item.filename == "modelDescription.xml" else archive.read(item.filename)
+                    out.writestr(item.filename, data)
+            os.replace(tmp_name, target)
+        except BaseException:
+            Path(tmp_name).unlink(missing_ok=True)
+            raise

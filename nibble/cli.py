@@ -1,0 +1,80 @@
+"""The ``nibble`` command: build the FMUs, run the default case, unit studies and benchmarks."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+RESULTS = REPO / "results"
+
+
+def _cmd_build(args: argparse.Namespace) -> int:
+    from .build import build_all
+
+    for path in build_all(Path(args.dist)):
+        print(f"built {path.relative_to(REPO) if path.is_relative_to(REPO) else path}")
+    return 0
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    units = args.units or ["steering", "tire", "suspension"]
+    for unit in units:
+        try:
+            study = importlib.import_module(f"fmus.{unit}.study")
+        except ModuleNotFoundError:
+            print(f"no study for unit {unit!r} (fmus/{unit}/study.py)", file=sys.stderr)
+            return 2
+        out_dir = Path(args.out) / unit
+        out_dir.mkdir(parents=True, exist_ok=True)
+        print(f"{unit}: running study into {out_dir}")
+        study.run(out_dir)
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from .demo import run_default_case
+
+    return run_default_case(Path(args.out))
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run_benchmarks
+
+    return run_benchmarks(Path(args.out), steps=args.steps)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="nibble", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("build", help="build every unit into dist/<Model>.fmu")
+    p.add_argument("--dist", default=str(REPO / "dist"), help="output folder (default: dist/)")
+    p.set_defaults(func=_cmd_build)
+
+    p = sub.add_parser("study", help="run unit studies (acceptance figures) into results/<unit>/")
+    p.add_argument("units", nargs="*", help="steering, tire, suspension (default: all)")
+    p.add_argument("--out", default=str(RESULTS), help="results folder (default: results/)")
+    p.set_defaults(func=_cmd_study)
+
+    p = sub.add_parser("demo", help="run the default case and write results/")
+    p.add_argument("--out", default=str(RESULTS), help="results folder (default: results/)")
+    p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser("bench", help="microseconds per doStep of each FMU at a 1 ms step")
+    p.add_argument("--out", default=str(RESULTS), help="results folder (default: results/)")
+    p.add_argument("--steps", type=int, default=2000, help="communication steps per measurement")
+    p.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

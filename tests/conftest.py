@@ -1,0 +1,35 @@
+"""Shared fixtures: the built FMUs in dist/ (rebuilt when their sources are newer)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+DIST = REPO / "dist"
+_FOLDER = {"Tire": "tire", "Suspension": "suspension", "Steering": "steering"}
+
+
+def _newest_source(folder: str) -> float:
+    sources = [*(REPO / "fmus" / "common").glob("*.py"), *(REPO / "fmus" / folder).glob("*.py")]
+    sources.append(REPO / "nibble" / "build.py")
+    return max(p.stat().st_mtime for p in sources)
+
+
+def built_fmu(model_name: str) -> Path:
+    """``dist/<Model>.fmu``, built first if it is missing or older than its sources."""
+    from nibble.build import build_unit, unit_source
+
+    folder = _FOLDER[model_name]
+    path = DIST / f"{model_name}.fmu"
+    if not path.exists() or path.stat().st_mtime < _newest_source(folder):
+        build_unit(unit_source(f"fmus.{folder}"), DIST)
+    return path
+
+
+@pytest.fixture(scope="session")
+def fmu_path() -> Callable[[str], Path]:
+    """``fmu_path("Steering")`` -> path of the built FMU."""
+    return built_fmu
