@@ -14,9 +14,22 @@ RESULTS = REPO / "results"
 
 def _cmd_build(args: argparse.Namespace) -> int:
     from .build import build_all
+    from .system import SSP_DIR, pack_front_corner
 
-    for path in build_all(Path(args.dist)):
+    dist = Path(args.dist)
+    built = build_all(dist)
+    if (SSP_DIR / "SystemStructure.ssd").exists() and len(built) == 3:
+        built.append(pack_front_corner(dist))
+    for path in built:
         print(f"built {path.relative_to(REPO) if path.is_relative_to(REPO) else path}")
+    return 0
+
+
+def _cmd_ssp(args: argparse.Namespace) -> int:
+    from .system import write_front_corner
+
+    for path in write_front_corner(Path(args.dir)):
+        print(f"wrote {path}")
     return 0
 
 
@@ -47,6 +60,20 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return run_benchmarks(Path(args.out), steps=args.steps)
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .run import run_command
+
+    return run_command(args)
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from .contract import check_fmu
+
+    report = check_fmu(args.fmu, args.role)
+    print(report.text())
+    return 0 if report.ok else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nibble", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -54,6 +81,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("build", help="build every unit into dist/<Model>.fmu")
     p.add_argument("--dist", default=str(REPO / "dist"), help="output folder (default: dist/)")
     p.set_defaults(func=_cmd_build)
+
+    p = sub.add_parser("ssp", help="regenerate ssp/SystemStructure.ssd and ssp/F150.ssv from the units")
+    p.add_argument("--dir", default=str(REPO / "ssp"), help="folder to write (default: ssp/)")
+    p.set_defaults(func=_cmd_ssp)
 
     p = sub.add_parser("study", help="run unit studies (acceptance figures) into results/<unit>/")
     p.add_argument("units", nargs="*", help="steering, tire, suspension (default: all)")
@@ -63,6 +94,17 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="run the default case and write results/")
     p.add_argument("--out", default=str(RESULTS), help="results folder (default: results/)")
     p.set_defaults(func=_cmd_demo)
+
+    from .run import add_arguments
+
+    p = sub.add_parser("run", help="run one nibble case (co-simulation or --monolithic) with a summary")
+    add_arguments(p)
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("check", help="check an FMU (e.g. an OEM's) against the interface contract")
+    p.add_argument("fmu", help="path of the .fmu")
+    p.add_argument("--role", required=True, choices=["tire", "suspension", "steering"])
+    p.set_defaults(func=_cmd_check)
 
     p = sub.add_parser("bench", help="microseconds per doStep of each FMU at a 1 ms step")
     p.add_argument("--out", default=str(RESULTS), help="results folder (default: results/)")

@@ -1,0 +1,172 @@
+"""System-level studies behind results/REPORT.md: thesis chapters 6-7 and the step convergence.
+
+Every study runs the SSP through the master (or the monolithic reference) and reduces each
+run to first-order amplitudes with :func:`nibble.nvh.nibble_summary`. Variants of the system
+(toe locked, one hub-force direction held) are made by changing the system description only:
+a parameter, or a connection replaced by a held input, never by changing a unit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .nvh import NibbleSummary, nibble_summary
+from .signals import MPH
+
+REPO = Path(__file__).resolve().parent.parent
+DEFAULT_SYSTEM = REPO / "dist" / "FrontCorner.ssp"
+RECORDED = [
+    "tire.wheel_angle",
+    "steering.sw_angle",
+    "steering.sw_rate",
+    "steering.sw_acc",
+    "suspension.F_tierod",
+]
+
+# Thesis anchors (DESIGN sec. 7), 28 g at 65/70/75/80 mph.
+THESIS_SPEEDS_MPH = (65.0, 70.0, 75.0, 80.0)
+MEASURED_SW_ACC = (300.0, 500.0, 550.0, 700.0)  # deg/s2, Fig. 7.1
+THESIS_MODEL_SW_ACC = (500.0, 1000.0, 1500.0, 1000.0)  # deg/s2, Fig. 7.2
+MEASURED_TIE_ROD_LBF = (20.0, 40.0, 40.0, 40.0)  # Fig. 7.5
+THESIS_MODEL_TIE_ROD_LBF = tuple(v / 2 for v in MEASURED_TIE_ROD_LBF)  # "about half", Fig. 7.6
+
+
+@dataclass(frozen=True)
+class Case:
+    """One nibble case: speed, imbalance and any further ``component.variable`` values."""
+
+    speed_mph: float = 75.0
+    imbalance_g: float = 28.0
+    duration: float = 4.0
+    step: float | None = None
+    algorithm: str = "gauss-seidel"
+    extra: tuple[tuple[str, float | int | bool], ...] = ()
+
+    def parameters(self) -> dict[str, float | int | bool]:
+        values: dict[str, float | int | bool] = {
+            "tire.speed": self.speed_mph * MPH,
+            "tire.imbalance_mass": self.imbalance_g * 1e-3,
+        }
+        values.update(dict(self.extra))
+        return values
+
+
+def load(system_path: Path | str = DEFAULT_SYSTEM):
+    from master.ssp import load_system
+
+    return load_system(system_path)
+
+
+def hold_input(system, component: str, connector: str, value: float):
+    """The system with the connection into ``component.connector`` replaced by a held value."""
+    from master.ssp import ParameterValue
+
+    connections = [
+        c for c in system.connections if not (c.end_element == component and c.end_connector == connector)
+    ]
+    if len(connections) == len(system.connections):
+        raise KeyError(f"no connection ends at {component}.{connector}")
+    parameters = dict(system.parameters)
+    parameters[f"{component}.{connector}"] = ParameterValue(float(value), "Real")
+    return dataclasses.replace(system, connections=connections, parameters=parameters)
+
+
+def run_case(system, case: Case, record: Sequence[str] = RECORDED, out_csv: Path | None = None):
+    import master
+
+    return master.run(
+        system,
+        stop_time=case.duration,
+        step=case.step,
+        algorithm=case.algorithm,
+        parameters=case.parameters(),
+        record=list(record),
+        out_csv=out_csv,
+    )
+
+
+def summarize(result) -> NibbleSummary:
+    return nibble_summary(result.time, result.columns)
+
+
+def run_monolithic_case(system, case: Case, output_step: float = 1e-3):
+    from master.monolithic import monolithic_from_system
+
+    return monolithic_from_system(system, case.parameters()).simulate(case.duration, output_step)
+
+
+def speed_sweep(system, speeds_mph: Sequence[float], case: Case) -> list[NibbleSummary]:
+    return [summarize(run_case(system, dataclasses.replace(case, speed_mph=v))) for v in speeds_mph]
+
+
+def threshold_crossing(speeds: Sequence[float], values: Sequence[float], threshold: float) -> float | None:
+    """First speed where ``values`` rises through ``threshold`` (linear interpolation)."""
+    for i in range(len(speeds) - 1):
+        a0, a1 = values[i], values[i + 1]
+        if a0 < threshold <= a1:
+            return speeds[i] + (threshold - a0) * (speeds[i + 1] - speeds[i]) / (a1 - a0)
+    return None
+
+
+def convergence_study(
+    system,
+    case: Case,
+    steps: Sequence[float] = (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4),
+    algorithms: Sequence[str] = ("gauss-seidel", "jacobi", "iterative"),
+    reference: NibbleSummary | None = None,
+) -> tuple[NibbleSummary, list[dict[str, object]]]:
+    """First-order SW acceleration and tie-rod force per algorithm and step vs the monolithic reference."""
+    from master.errors import SimulationError
+
+    if reference is None:
+        monolithic = run_monolithic_case(system, case, output_step=min(steps))
+        reference = nibble_summary(monolithic.time, monolithic.columns)
+    rows: list[dict[str, object]] = []
+    for algorithm in algorithms:
+        for h in steps:
+            row: dict[str, object] = {"algorithm": algorithm, "step_s": h}
+            try:
+                s = summarize(run_case(system, dataclasses.replace(case, step=h, algorithm=algorithm)))
+            except SimulationError as error:
+                row.update(status="diverged", message=str(error).splitlines()[0])
+            else:
+                row.update(
+                    status="ok",
+                    sw_acc_deg_s2=s.sw_acc_deg_s2,
+                    tie_rod_force_lbf=s.tie_rod_force_lbf,
+                    sw_acc_error=abs(s.sw_acc_deg_s2 - reference.sw_acc_deg_s2) / reference.sw_acc_deg_s2,
+                    tie_rod_error=abs(s.tie_rod_force_lbf - reference.tie_rod_force_lbf)
+                    / reference.tie_rod_force_lbf,
+                )
+            rows.append(row)
+    return reference, rows
+
+
+def amplitude_table(summaries: Mapping[str, NibbleSummary]) -> str:
+    lines = [
+        "| case | SW acc. [deg/s2] | tie rod [lbf] | Fx_hub [N] | Fz_hub [N] | rack [m] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, s in summaries.items():
+        lines.append(
+            f"| {name} | {s.sw_acc_deg_s2:.0f} | {s.tie_rod_force_lbf:.2f} | {s.fx_hub_n:.1f}"
+            f" | {s.fz_hub_n:.1f} | {s.rack_m:.2e} |"
+        )
+    return "\n".join(lines)
+
+
+def relative(a: float, b: float) -> str:
+    return "-" if b == 0 or not math.isfinite(a) else f"{a / b:.2f}"
+
+
+def first_order_spectrum(time: np.ndarray, signal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    from scipy.signal import welch
+
+    dt = float(np.median(np.diff(time)))
+    return welch(signal, fs=1.0 / dt, nperseg=min(4096, len(signal)))

@@ -1,0 +1,100 @@
+"""The front-corner system: SSD and F-150 parameter set generated from the units' declarations.
+
+``ssp/SystemStructure.ssd`` and ``ssp/F150.ssv`` are checked in, so that a user swaps a unit
+by editing the SSD (or a copy of it); :func:`write_front_corner` regenerates them and a test
+keeps the checked-in files equal to what the declarations give. ``nibble build`` packs them
+with the FMUs into ``dist/FrontCorner.ssp``.
+
+Connections follow the interface contract: every contract output of one role that is a
+contract input of another role, by name (hub forces tire -> suspension, hub kinematics
+suspension -> tire, F_rack suspension -> steering, rack motion steering -> suspension).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from master.ssp import Component, Connection, Connector, DefaultExperiment, ParameterValue
+from master.ssp_writer import pack_ssp, write_ssd, write_ssv
+
+from .contract import OUR_MODEL, ROLES
+
+REPO = Path(__file__).resolve().parent.parent
+SSP_DIR = REPO / "ssp"
+SYSTEM_NAME = "FrontCorner"
+PARAMETER_SET = "F150.ssv"
+#: Gauss-Seidel order of the thesis: tire, then suspension, then steering.
+COMPONENT_ORDER = ("tire", "suspension", "steering")
+
+#: The default nibble case (thesis Ch. 7): 28 g on the tread ring, 75 mph.
+DEFAULT_IMBALANCE_KG = 0.028
+DEFAULT_SPEED_MS = 75 * 0.44704
+DEFAULT_STOP_S = 5.0
+DEFAULT_STEP_S = 1e-3
+
+
+def _models() -> dict[str, type]:
+    from .build import discover_units
+
+    by_name = {u.model_name: u.model for u in discover_units()}
+    return {role: by_name[OUR_MODEL[role]] for role in COMPONENT_ORDER}
+
+
+def front_corner_components(models: dict[str, type]) -> list[Component]:
+    components = []
+    for role in COMPONENT_ORDER:
+        model = models[role]
+        connectors = [Connector(s.name, "input", "Real", s.unit) for s in model.INPUTS]
+        connectors += [Connector(s.name, "output", "Real", s.unit) for s in model.OUTPUTS]
+        components.append(Component(role, f"resources/{model.MODEL_NAME}.fmu", connectors))
+    return components
+
+
+def front_corner_connections() -> list[Connection]:
+    connections = []
+    for source in COMPONENT_ORDER:
+        for out in (v for v in ROLES[source] if v.causality == "output"):
+            for destination in COMPONENT_ORDER:
+                if destination != source and any(
+                    v.name == out.name and v.causality == "input" for v in ROLES[destination]
+                ):
+                    connections.append(Connection(source, out.name, destination, out.name))
+    return connections
+
+
+def f150_parameters(models: dict[str, type]) -> dict[str, ParameterValue]:
+    """Every parameter of every unit at its F-150 default, plus the default nibble case."""
+    values: dict[str, ParameterValue] = {}
+    for role in COMPONENT_ORDER:
+        for p in models[role].PARAMETERS:
+            if p.kind is bool:
+                values[f"{role}.{p.name}"] = ParameterValue(bool(p.default), "Boolean")
+            elif p.kind is int:
+                values[f"{role}.{p.name}"] = ParameterValue(int(p.default), "Integer")
+            else:
+                values[f"{role}.{p.name}"] = ParameterValue(float(p.default), "Real", p.unit)
+    values["tire.imbalance_mass"] = ParameterValue(DEFAULT_IMBALANCE_KG, "Real", "kg")
+    return values
+
+
+def write_front_corner(ssp_dir: Path = SSP_DIR) -> tuple[Path, Path]:
+    """(Re)write ``SystemStructure.ssd`` and ``F150.ssv`` in ``ssp_dir``."""
+    models = _models()
+    ssd = write_ssd(
+        ssp_dir / "SystemStructure.ssd",
+        SYSTEM_NAME,
+        front_corner_components(models),
+        front_corner_connections(),
+        DefaultExperiment(0.0, DEFAULT_STOP_S, DEFAULT_STEP_S),
+        parameter_set=PARAMETER_SET,
+    )
+    ssv = write_ssv(ssp_dir / PARAMETER_SET, f150_parameters(models), name="F150")
+    return ssd, ssv
+
+
+def pack_front_corner(dist: Path, ssp_dir: Path = SSP_DIR) -> Path:
+    """``dist/FrontCorner.ssp``: the checked-in SSD and SSV with the built FMUs."""
+    fmus = {f"resources/{OUR_MODEL[r]}.fmu": dist / f"{OUR_MODEL[r]}.fmu" for r in COMPONENT_ORDER}
+    return pack_ssp(
+        dist / f"{SYSTEM_NAME}.ssp", ssp_dir / "SystemStructure.ssd", fmus, [ssp_dir / PARAMETER_SET]
+    )

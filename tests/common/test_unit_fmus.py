@@ -1,0 +1,112 @@
+"""Every built unit FMU, through FMPy: validation, contract, state round trip, error handling."""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+from nibble.contract import OUR_MODEL, ROLES, check_fmu
+from nibble.fmu_run import LoadedFmu, simulate_fmu
+
+#: An input sequence per role that moves every state (used for the state round trip).
+EXCITE = {
+    "tire": ({"imbalance_mass": 0.03}, lambda t: {"x_hub": 1e-4 * math.sin(60 * t)}),
+    "suspension": (
+        {},
+        lambda t: {"Fx_hub": 200 * math.sin(2 * math.pi * 14 * t), "Fz_hub": 6500 + 200 * math.sin(80 * t)},
+    ),
+    "steering": ({}, lambda t: {"F_rack": 66.7 * math.sin(2 * math.pi * 13.8 * t)}),
+}
+ROLE_NAMES = sorted(ROLES)
+
+
+@pytest.mark.parametrize("role", ROLE_NAMES)
+def test_fmpy_validation_reports_no_problem(fmu_path, role):
+    assert validate_fmu(str(fmu_path(OUR_MODEL[role]))) == []
+
+
+@pytest.mark.parametrize("role", ROLE_NAMES)
+def test_fmu_honours_the_interface_contract(fmu_path, role):
+    report = check_fmu(fmu_path(OUR_MODEL[role]), role)
+    assert report.ok, report.text()
+
+
+def test_contract_check_names_each_problem_of_a_wrong_fmu(fmu_path):
+    report = check_fmu(fmu_path("Steering"), "tire")
+    assert not report.ok
+    assert any(p.startswith("speed: missing") for p in report.problems)
+
+
+@pytest.mark.parametrize("role", ROLE_NAMES)
+def test_fmu_state_round_trip_is_exact(fmu_path, role):
+    parameters, inputs = EXCITE[role]
+    with LoadedFmu(fmu_path(OUR_MODEL[role])) as fmu:
+        outputs = [v.name for v in fmu.model_description.modelVariables if v.causality == "output"]
+        fmu.initialize(0.0, 1.0, {**parameters, **inputs(0.0)})
+        step = 1e-3
+
+        def run(first: int, count: int) -> np.ndarray:
+            rows = []
+            for i in range(first, first + count):
+                fmu.set(inputs(i * step))
+                fmu.slave.doStep(i * step, step)
+                rows.append(fmu.get(outputs))
+            return np.array(rows)
+
+        run(0, 30)
+        state = fmu.slave.getFMUstate()
+        first = run(30, 30)
+        fmu.slave.setFMUstate(state)
+        again = run(30, 30)
+        serialized = fmu.slave.serializeFMUstate(state)
+        fmu.slave.setFMUstate(fmu.slave.deSerializeFMUstate(serialized))
+        third = run(30, 30)
+        fmu.slave.freeFMUstate(state)
+    assert np.array_equal(first, again)
+    assert np.array_equal(first, third)
+    assert np.ptp(first, axis=0).max() > 0.0  # the excitation did move the unit
+
+
+@pytest.mark.parametrize("role", ROLE_NAMES)
+def test_nan_input_is_refused_naming_the_input_and_the_host_survives(fmu_path, role):
+    name = next(v.name for v in ROLES[role] if v.causality == "input")
+    with LoadedFmu(fmu_path(OUR_MODEL[role])) as fmu:
+        fmu.initialize(0.0, 1.0)
+        fmu.slave.doStep(0.0, 1e-3)
+        before = fmu.get([v.name for v in ROLES[role] if v.causality == "output"])
+        fmu.set({name: math.nan})
+        with pytest.raises(FMICallException, match="discard"):
+            fmu.slave.doStep(1e-3, 1e-3)
+        assert any(name in m and "finite" in m for m in fmu.log.messages), fmu.log.messages
+        assert fmu.get([v.name for v in ROLES[role] if v.causality == "output"]) == before
+    # the process still runs FMUs afterwards
+    result = simulate_fmu(fmu_path(OUR_MODEL[role]), 0.01, 1e-3)
+    assert all(np.all(np.isfinite(v)) for v in result.values())
+
+
+@pytest.mark.parametrize(
+    ("role", "parameter", "value", "limit"),
+    [
+        ("steering", "Isw", 0.0, "> 0"),
+        ("steering", "Cb2", -0.1, ">= 0"),
+        ("steering", "friction_model", 7, "one of [0, 1]"),
+        ("tire", "imbalance_mass", -0.01, ">= 0"),
+        ("tire", "C_alpha", -1.0, ">= 0"),
+        ("suspension", "Fz_static", math.inf, "finite"),
+    ],
+)
+def test_invalid_parameter_fails_initialization_naming_it(fmu_path, role, parameter, value, limit):
+    with LoadedFmu(fmu_path(OUR_MODEL[role])) as fmu:
+        with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):
+            fmu.initialize(0.0, 1.0, {parameter: value})
+        assert any(parameter in m and limit in m for m in fmu.log.messages), fmu.log.messages
+
+
+@pytest.mark.parametrize("role", ROLE_NAMES)
+def test_many_instances_in_one_process(fmu_path, role):
+    # pythonfmu 0.7.0 lost the entry module after the first instance; see fmus/common/slave.py.
+    for _ in range(5):
+        result = simulate_fmu(fmu_path(OUR_MODEL[role]), 0.002, 1e-3)
+        assert len(result["time"]) == 3
