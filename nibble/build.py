@@ -68,7 +68,8 @@ def unit_source(package: str) -> UnitSource:
 
 def discover_units(fmus_dir: Path = FMUS) -> list[UnitSource]:
     """Every ``fmus/<unit>/slave.py`` present, in a stable order."""
-    return [unit_source(f"fmus.{f.parent.name}") for f in sorted(fmus_dir.glob("*/slave.py"))]
+    folders = sorted(f.parent.name for f in fmus_dir.glob("*/slave.py"))
+    return [unit_source(f"fmus.{folder}") for folder in folders if folder != "common"]
 
 
 def _copy_package(source: Path, target: Path) -> None:

@@ -66,6 +66,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return run_command(args)
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .report import build_report
+
+    print(f"wrote {build_report(Path(args.out), duration=args.duration, quick=args.quick)}")
+    return 0
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     from .contract import check_fmu
 
@@ -100,6 +107,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run one nibble case (co-simulation or --monolithic) with a summary")
     add_arguments(p)
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("report", help="thesis ch. 6-7 validation and step convergence: results/REPORT.md")
+    p.add_argument("--out", default=str(RESULTS), help="results folder (default: results/)")
+    p.add_argument("--duration", type=float, default=5.0, help="simulated seconds per case (default 5)")
+    p.add_argument(
+        "--quick", action="store_true", help="coarser sweep and fewer steps in the convergence study"
+    )
+    p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("check", help="check an FMU (e.g. an OEM's) against the interface contract")
     p.add_argument("fmu", help="path of the .fmu")

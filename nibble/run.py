@@ -77,11 +77,11 @@ def _progress_bar(total_time: float):
 
 
 def run_cosimulation(args: argparse.Namespace, parameters: Mapping[str, float | int | bool]):
-    import master
+    from master.simulation import run as master_run
 
     bar, progress = _progress_bar(args.duration)
     try:
-        return master.run(
+        return master_run(
             args.system,
             stop_time=args.duration,
             step=args.step,

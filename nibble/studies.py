@@ -78,9 +78,9 @@ def hold_input(system, component: str, connector: str, value: float):
 
 
 def run_case(system, case: Case, record: Sequence[str] = RECORDED, out_csv: Path | None = None):
-    import master
+    from master.simulation import run as master_run
 
-    return master.run(
+    return master_run(
         system,
         stop_time=case.duration,
         step=case.step,

@@ -1,0 +1,391 @@
+"""Symbolic derivation of the double-wishbone suspension equations (thesis App. C), writes generated.py.
+
+Run ``python -m fmus.suspension.derive`` to regenerate ``fmus/suspension/generated.py`` (plain
+numpy/math code, no sympy at run time). The definitions follow the Maple code of Appendix C:
+
+* Frames. The chassis reference (origin) lies midway between the LCA bushings. The Maple frame is
+  right-handed with X forward, Y outboard and Z up, i.e. exactly ISO 8855 for the front-left
+  corner (+Y = left = outboard): the UCA ball joint lies behind the LCA ball joint (positive
+  caster), the kingpin top leans inboard, the tie rod sits ahead of the axle (front steer).
+* Arms rotate about X: a point p of an arm is ``origin + (DX, 0, 0) + Rx(alpha) p``. Maple writes
+  ``Transpose([[1,0,0],[0,c,s],[0,-s,c]])`` which is the right-hand rotation ``Rx(alpha)``.
+* Spindle: frame at the LCA outer ball joint, ``R = Rx(theta) Ry(phi) Rz(psi)`` (again the
+  transposes of Maple's SP_rot1..3, all right-hand rotations). Its z axis runs through the upper
+  ball joint (0, 0, SP_uj_z), so psi is the knuckle rotation about the kingpin axis, positive
+  steering left; theta is the kingpin (camber-plane) inclination, phi the caster-plane angle.
+* Kinetic energy: UCA and LCA with mass at the CG and Ixx about X; spindle with its full
+  inertia tensor in the spindle frame (the runtime passes the spindle plus wheel-assembly tensor)
+  and the wheel assembly's translational mass as a point mass at the wheel centre.
+* Constraints: spindle upper joint = UCA outer ball joint (3 holonomic equations).
+* Sign comments. App. C's comments ("camber is positive if theta is negative by RH rule", same
+  for caster and steer) describe its SP_rot matrices; the positions use their transposes,
+  i.e. right-hand rotations by +theta, +phi, +psi. We keep exactly those position formulas, so
+  the design angles (theta = +14.76 deg, phi = -6.41 deg) are App. C's. phi < 0 tilts the
+  kingpin top rearwards: positive caster in the SAE sense.
+* Force elements (where we depart from the listing, and why):
+  - shock damper: axial, -Csp * dl/dt along the spring line (App. C damps the whole relative
+    velocity vector of the mounts, which also resists transverse motion a strut cannot);
+  - lateral road force: at a spindle-fixed point that lies at the wheel centre minus the loaded
+    radius (global -Z) in the design configuration. App. C adds a constant offset to the wheel
+    centre, whose q-derivative vanishes, so its Fy effectively acts at the wheel centre and
+    loses the caster-trail lever that makes it a restoring force;
+  - wheel assembly: point mass M_T - M_ring at the wheel centre (the tread ring's translation
+    is in the tire unit and reaches the spindle via the sidewall forces) plus a diametral
+    inertia about axes normal to the spin axis, sized so that the total inertia about the
+    kingpin equals It (the spin inertia is in the tire unit). App. C's listing has none of it.
+* Toe output: heading of the wheel spin axis about global +Z (steer left positive), not psi
+  itself (psi turns about the inclined kingpin; toe ~ 0.96 psi).
+
+Equations of motion (Lagrange with multipliers, written in the equivalent Kane form
+d/dt dT/dqd - dT/dq = sum_b J_b^T m_b a_b + W_b^T (I_b w_b' + w_b x I_b w_b)):
+
+    M(q) qdd + h(q, qd) = Q(q, qd, u) + A(q)^T lambda,     A(q) qdd = gamma(q, qd) = -(dA/dt) qd.
+
+Only geometry/inertia terms are generated; force laws (springs, dampers, tire, tie rod) are
+assembled in equations.py from the generated point positions and Jacobians.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import sympy as sp
+
+Q_NAMES = ("alpha_uca", "DX_uca", "alpha_lca", "DX_lca", "theta", "phi", "psi")
+
+# Runtime parameter vector of the generated functions, in order (all SI: m, kg, kg.m2, m/s2).
+P_NAMES = (
+    # LCA (LA frame at the chassis reference)
+    "LCA_OBJ_x", "LCA_OBJ_y", "LCA_OBJ_z",
+    "LCA_CG_x", "LCA_CG_y", "LCA_CG_z",
+    "Susp_mnt_x", "Susp_mnt_y", "Susp_mnt_z",
+    # UCA (UA frame origin relative to the chassis reference, points in the UA frame)
+    "UA_ref_x", "UA_ref_y", "UA_ref_z",
+    "UA_x", "UA_y", "UA_z",
+    "UA_CG_x", "UA_CG_y", "UA_CG_z",
+    # spindle points in the spindle frame
+    "SP_uj_x", "SP_uj_y", "SP_uj_z",
+    "SP_CG_x", "SP_CG_y", "SP_CG_z",
+    "SP_tr_x", "SP_tr_y", "SP_tr_z",
+    "Wf_x", "Wf_y", "Wf_z",
+    "SP_cp_x", "SP_cp_y", "SP_cp_z",  # spindle-fixed point at the tire contact patch
+    "axle_x", "axle_y", "axle_z",  # wheel spin axis (unit vector) in the spindle frame
+    # inertia
+    "M_UA", "M_LA", "M_SP", "M_wheel",
+    "Ixx_ua", "Ixx_la",
+    "Ib_xx", "Ib_yy", "Ib_zz", "Ib_xy", "Ib_xz", "Ib_yz",  # spindle + wheel tensor, spindle frame
+    "g",
+    # force elements (free lengths and preloads come from the design equilibrium at run time)
+    "CHM_x", "CHM_y", "CHM_z", "Ksp", "Csp", "spring_free",
+    "Kuca", "Cuca", "F_uca0", "Klca", "Clca", "F_lca0",
+    "TR_x", "TR_y", "TR_z", "Ktr", "Ctr", "tr_free",
+)  # fmt: skip
+
+#: Inputs of the generated right-hand side, in order.
+U_NAMES = ("Fx_hub", "Fz_hub", "Fy_contact", "y_rack", "vy_rack")
+
+
+def rot_x(a: sp.Expr) -> sp.Matrix:
+    return sp.Matrix([[1, 0, 0], [0, sp.cos(a), -sp.sin(a)], [0, sp.sin(a), sp.cos(a)]])
+
+
+def rot_y(a: sp.Expr) -> sp.Matrix:
+    return sp.Matrix([[sp.cos(a), 0, sp.sin(a)], [0, 1, 0], [-sp.sin(a), 0, sp.cos(a)]])
+
+
+def rot_z(a: sp.Expr) -> sp.Matrix:
+    return sp.Matrix([[sp.cos(a), -sp.sin(a), 0], [sp.sin(a), sp.cos(a), 0], [0, 0, 1]])
+
+
+def derive() -> dict:
+    """Return the symbolic model: dict of named sympy matrices plus the symbols used."""
+    q = sp.Matrix(sp.symbols("q0:7", real=True))
+    qd = sp.Matrix(sp.symbols("qd0:7", real=True))
+    P = {n: sp.Symbol(n, real=True) for n in P_NAMES}
+    alpha_uca, DX_uca, alpha_lca, DX_lca, theta, phi, psi = q
+
+    def vec(prefix: str) -> sp.Matrix:
+        return sp.Matrix([P[prefix + "_x"], P[prefix + "_y"], P[prefix + "_z"]])
+
+    # LCA
+    R_la = rot_x(alpha_lca)
+    la_origin = sp.Matrix([DX_lca, 0, 0])
+    lca_cg = la_origin + R_la * vec("LCA_CG")
+    lca_obj = la_origin + R_la * vec("LCA_OBJ")
+    spring_mount = la_origin + R_la * vec("Susp_mnt")
+    # UCA
+    R_ua = rot_x(alpha_uca)
+    ua_origin = vec("UA_ref") + sp.Matrix([DX_uca, 0, 0])
+    uca_cg = ua_origin + R_ua * vec("UA_CG")
+    uca_obj = ua_origin + R_ua * vec("UA")
+    # spindle
+    R_sp = rot_x(theta) * rot_y(phi) * rot_z(psi)
+    sp_cg = lca_obj + R_sp * vec("SP_CG")
+    sp_uj = lca_obj + R_sp * vec("SP_uj")
+    sp_tr = lca_obj + R_sp * vec("SP_tr")
+    wheel_centre = lca_obj + R_sp * vec("Wf")
+    contact = lca_obj + R_sp * vec("SP_cp")
+    axle = R_sp * vec("axle")
+
+    # angular velocities
+    ex, ey, ez = sp.Matrix([1, 0, 0]), sp.Matrix([0, 1, 0]), sp.Matrix([0, 0, 1])
+    thd, phd, psd = qd[4], qd[5], qd[6]
+    w_sp_global = thd * ex + rot_x(theta) * (phd * ey + rot_y(phi) * (psd * ez))
+    w_sp_body = sp.simplify(R_sp.T * w_sp_global)
+    W_sp = w_sp_body.jacobian(qd)  # body-frame angular-velocity Jacobian (3x7)
+
+    def jac(r: sp.Matrix) -> sp.Matrix:
+        return r.jacobian(q)
+
+    def bias(J: sp.Matrix) -> sp.Matrix:
+        """(dJ/dt) qd: the velocity-product part of the acceleration."""
+        v = J * qd
+        return v.jacobian(q) * qd
+
+    bodies = [
+        (P["M_LA"], lca_cg),
+        (P["M_UA"], uca_cg),
+        (P["M_SP"], sp_cg),
+        (P["M_wheel"], wheel_centre),
+    ]
+    M = sp.zeros(7, 7)
+    h = sp.zeros(7, 1)
+    Qg = sp.zeros(7, 1)
+    for m, r in bodies:
+        J = jac(r)
+        M += m * J.T * J
+        h += m * J.T * bias(J)
+        Qg += -m * P["g"] * J[2, :].T
+    # arm rotations about X (Ixx about the CG axis parallel to X, as in App. C)
+    M[2, 2] += P["Ixx_la"]
+    M[0, 0] += P["Ixx_ua"]
+    # spindle rotation
+    Ib = sp.Matrix(
+        [
+            [P["Ib_xx"], P["Ib_xy"], P["Ib_xz"]],
+            [P["Ib_xy"], P["Ib_yy"], P["Ib_yz"]],
+            [P["Ib_xz"], P["Ib_yz"], P["Ib_zz"]],
+        ]
+    )
+    M += W_sp.T * Ib * W_sp
+    w = W_sp * qd
+    h += W_sp.T * (Ib * bias_w(W_sp, q, qd) + w.cross(Ib * w))
+
+    c = sp_uj - uca_obj
+    A = jac(c)
+    gamma = -bias(A)
+
+    J_wc = jac(wheel_centre)
+    toe = sp.atan2(-axle[0], axle[1])
+
+    # generalized forces of the force elements and the tire (virtual work of each force)
+    u = {n: sp.Symbol(n, real=True) for n in U_NAMES}
+    J_cp = jac(contact)
+    Q = J_wc.T * sp.Matrix([u["Fx_hub"], 0, u["Fz_hub"]]) + J_cp.T * sp.Matrix([0, u["Fy_contact"], 0])
+    d_sp = spring_mount - vec("CHM")
+    l_sp = sp.sqrt((d_sp.T * d_sp)[0])
+    grad_sp = (d_sp.T / l_sp) * jac(spring_mount)  # dl/dq (1x7)
+    spring_tension = P["Ksp"] * (l_sp - P["spring_free"]) + P["Csp"] * (grad_sp * qd)[0]
+    Q += -spring_tension * grad_sp.T
+    Q[1] += P["F_uca0"] - P["Kuca"] * q[1] - P["Cuca"] * qd[1]
+    Q[3] += P["F_lca0"] - P["Klca"] * q[3] - P["Clca"] * qd[3]
+    inner = vec("TR") + sp.Matrix([0, u["y_rack"], 0])
+    d_tr = sp_tr - inner
+    l_tr = sp.sqrt((d_tr.T * d_tr)[0])
+    J_tr = jac(sp_tr)
+    grad_tr = (d_tr.T / l_tr) * J_tr
+    tr_rate = (grad_tr * qd)[0] - d_tr[1] / l_tr * u["vy_rack"]
+    tr_tension = P["Ktr"] * (l_tr - P["tr_free"]) + P["Ctr"] * tr_rate
+    Q += -tr_tension * grad_tr.T
+    return {
+        "q": q,
+        "qd": qd,
+        "P": P,
+        "u": u,
+        "rhs": Q + Qg - h,
+        "tr_tension": sp.Matrix([tr_tension]),
+        "tr_dir": d_tr / l_tr,
+        "spring_tension": sp.Matrix([spring_tension]),
+        "M": M,
+        "h": h,
+        "Qg": Qg,
+        "c": c,
+        "A": A,
+        "gamma": gamma,
+        "wheel_centre": wheel_centre,
+        "J_wc": J_wc,
+        "a_wc_bias": bias(J_wc),
+        "J_cp": J_cp,
+        "potential_gravity": sum(P["g"] * mb * r[2] for mb, r in bodies),
+        "tr_outer": sp_tr,
+        "J_tr": J_tr,
+        "spring_mount": spring_mount,
+        "J_sm": jac(spring_mount),
+        "toe": sp.Matrix([toe]),
+        "toe_grad": sp.Matrix([toe]).jacobian(q),
+        "R_sp": R_sp,
+        "kinetic_energy": kinetic_energy(bodies, q, qd, P, W_sp, Ib),
+    }
+
+
+def bias_w(W: sp.Matrix, q: sp.Matrix, qd: sp.Matrix) -> sp.Matrix:
+    """(dW/dt) qd for the body-frame angular velocity w = W(q) qd."""
+    return (W * qd).jacobian(q) * qd
+
+
+def kinetic_energy(
+    bodies: list, q: sp.Matrix, qd: sp.Matrix, P: dict, W_sp: sp.Matrix, Ib: sp.Matrix
+) -> sp.Expr:
+    """Direct kinetic energy, as App. C writes it (used by the tests, not generated)."""
+    T = 0
+    for m, r in bodies:
+        v = r.jacobian(q) * qd
+        T += m * (v.T * v)[0] / 2
+    T += P["Ixx_la"] * qd[2] ** 2 / 2 + P["Ixx_ua"] * qd[0] ** 2 / 2
+    w = W_sp * qd
+    T += (w.T * Ib * w)[0] / 2
+    return T
+
+
+# --------------------------------------------------------------------------------------------
+# code generation
+
+
+def _emit(name: str, args: str, outputs: list[tuple[str, sp.Matrix]], doc: str) -> str:
+    """Python source of one function: cse over all outputs, math.* scalars, numpy arrays out."""
+    from sympy.printing.pycode import PythonCodePrinter
+
+    printer = PythonCodePrinter({"fully_qualified_modules": True, "standard": "python3"})
+    flat = []
+    for _, mat in outputs:
+        flat.extend(list(mat))
+    repl, reduced = sp.cse(flat, symbols=sp.numbered_symbols("t"), optimizations="basic")
+    lines = [f"def {name}({args}):", f'    """{doc}"""']
+    if "q" in args.split(", ")[0]:
+        lines.append("    " + ", ".join(f"q{i}" for i in range(7)) + " = q")
+    if "qd" in args:
+        lines.append("    " + ", ".join(f"qd{i}" for i in range(7)) + " = qd")
+    if ", u," in args:
+        lines.append("    (" + ", ".join(U_NAMES) + ",) = u")
+    lines.append("    (" + ", ".join(P_NAMES) + ",) = P")
+    for s, e in repl:
+        lines.append(f"    {s} = {printer.doprint(e)}")
+    k = 0
+    ret = []
+    for oname, mat in outputs:
+        vals = [printer.doprint(e) for e in reduced[k : k + len(mat)]]
+        k += len(mat)
+        if mat.shape[1] == 1:
+            lines.append(f"    {oname} = np.array([{', '.join(vals)}])")
+        else:
+            rows = []
+            for i in range(mat.shape[0]):
+                rows.append("[" + ", ".join(vals[i * mat.shape[1] : (i + 1) * mat.shape[1]]) + "]")
+            lines.append(f"    {oname} = np.array([{', '.join(rows)}])")
+        ret.append(oname)
+    lines.append("    return " + ", ".join(ret))
+    src = "\n".join(lines) + "\n"
+    return src.replace("math.", "_m.")
+
+
+def generate(model: dict | None = None) -> str:
+    """Source text of generated.py."""
+    m = derive() if model is None else model
+    kkt = sp.BlockMatrix([[m["M"], -m["A"].T], [m["A"], sp.zeros(3, 3)]]).as_explicit()
+    header = [
+        '"""Generated by fmus/suspension/derive.py from the App. C definitions. Do not edit."""',
+        "",
+        "# ruff: noqa",
+        "# fmt: off",
+        "import math as _m",
+        "",
+        "import numpy as np",
+        "",
+        f"P_NAMES = {P_NAMES!r}",
+        f"U_NAMES = {U_NAMES!r}",
+        "",
+        "",
+    ]
+    funcs = [
+        _emit(
+            "rhs_terms",
+            "q, qd, u, P",
+            [("M", m["M"]), ("rhs", m["rhs"]), ("A", m["A"]), ("gamma", m["gamma"])],
+            "Index-1 system terms: M (7x7), rhs = Q + Qg - h (7), A (3x7), gamma (3).",
+        ),
+        _emit(
+            "kkt_system",
+            "q, qd, u, P",
+            [("K", kkt), ("b", m["rhs"].col_join(m["gamma"]))],
+            "KKT matrix [[M, -A^T], [A, 0]] (10x10) and right-hand side [rhs; gamma] for [qdd; lambda].",
+        ),
+        _emit(
+            "output_terms",
+            "q, qd, u, P",
+            [
+                ("K", kkt),
+                ("b", m["rhs"].col_join(m["gamma"])),
+                ("r_wc", m["wheel_centre"]),
+                ("J_wc", m["J_wc"][[0, 2], :]),
+                ("a_wc_bias", m["a_wc_bias"][[0, 2], :]),
+                ("toe", m["toe"]),
+                ("toe_grad", m["toe_grad"].T),
+                ("tr_tension", m["tr_tension"]),
+                ("tr_dir", m["tr_dir"]),
+                ("spring_tension", m["spring_tension"]),
+                ("c", m["c"]),
+            ],
+            "Outputs in one pass: the KKT system (for the accelerations), wheel centre, its X/Z "
+            "Jacobian rows and bias acceleration, toe and its gradient, total tie-rod tension [N] and "
+            "unit vector inner -> outer joint, spring + damper tension [N], constraint residual [m].",
+        ),
+        _emit(
+            "dynamics_terms",
+            "q, qd, P",
+            [("M", m["M"]), ("h", m["h"]), ("Qg", m["Qg"])],
+            "Mass matrix (7x7), velocity-product inertia forces h (7) and gravity generalized force (7).",
+        ),
+        _emit(
+            "constraint_terms",
+            "q, qd, P",
+            [("c", m["c"]), ("A", m["A"]), ("gamma", m["gamma"])],
+            "Constraint residual c (3) [m], Jacobian A (3x7), acceleration right-hand side gamma (3).",
+        ),
+        _emit(
+            "constraint_position",
+            "q, P",
+            [("c", m["c"]), ("A", m["A"])],
+            "Constraint residual c (3) [m] and Jacobian A (3x7) (for the projection).",
+        ),
+        _emit(
+            "points",
+            "q, qd, P",
+            [
+                ("r_wc", m["wheel_centre"]),
+                ("J_wc", m["J_wc"]),
+                ("a_wc_bias", m["a_wc_bias"]),
+                ("J_cp", m["J_cp"]),
+                ("r_tr", m["tr_outer"]),
+                ("J_tr", m["J_tr"]),
+                ("r_sm", m["spring_mount"]),
+                ("J_sm", m["J_sm"]),
+                ("toe", m["toe"]),
+                ("toe_grad", m["toe_grad"].T),
+            ],
+            "Wheel centre, contact point, tie-rod outer joint, spring mount: positions and Jacobians; toe.",
+        ),
+    ]
+    return "\n".join(header) + "\n\n".join(funcs)
+
+
+def main() -> None:
+    out = pathlib.Path(__file__).with_name("generated.py")
+    text = generate()
+    tmp = out.with_suffix(".py.tmp")
+    tmp.write_text(text)
+    tmp.replace(out)
+    print(f"wrote {out} ({len(text)} characters)")
+
+
+if __name__ == "__main__":
+    main()
