@@ -5,14 +5,16 @@ states as FMI variables, builds the model (validating parameters) when initializ
 and on each ``fmi2DoStep`` checks the inputs, advances the state vector and evaluates outputs.
 
 Errors are logged with category ``logStatusError``, the message naming the variable, its value
-and its limit. pythonfmu 0.7.0 offers a Python slave only two ways to fail a call: return
-False from ``do_step`` (``fmi2Discard``) or raise (``fmi2Fatal``, every exception). So:
+and its limit. pythonfmu 0.7.0 turns any Python exception into ``fmi2Fatal`` and then releases
+the instance's Python objects a second time when the host frees it, which corrupts the host
+process (a crash a few instances later). No exception may therefore leave this adapter:
 
 * a bad input or a failed internal step makes ``fmi2DoStep`` return ``fmi2Discard`` and leaves
   the state at the last good communication point: the master can retry with a smaller step
   or stop with a readable message;
-* bad parameters make ``fmi2ExitInitializationMode`` fail (``fmi2Fatal``), since no state
-  exists to continue from. The host process survives either way.
+* bad parameters are reported when initialization ends (an error-level log message) and make
+  every ``fmi2DoStep`` return ``fmi2Discard`` with that message; ``fmi2ExitInitializationMode``
+  itself returns ``fmi2OK`` because a Python slave has no safe way to return ``fmi2Error``.
 
 FMU state: ``fmi2GetFMUstate`` captures time, the full state vector, inputs, parameters and the
 last outputs, so a rollback (iterative coupling) restores the unit exactly.
@@ -46,6 +48,15 @@ def retain_entry_globals(module_globals: dict[str, Any]) -> None:
     _ENTRY_MODULE_GLOBALS.append(module_globals)
 
 
+def _describe(error: Exception) -> str:
+    """The message of an expected error; type and traceback of an unexpected one (a bug)."""
+    if isinstance(error, (InvalidValueError, StepFailedError)):
+        return str(error)
+    import traceback
+
+    return "internal error: " + "".join(traceback.format_exception(error)).strip()
+
+
 class UnitSlave(Fmi2Slave):
     """Base class of the three unit slaves; a subclass only sets ``MODEL``."""
 
@@ -70,6 +81,8 @@ class UnitSlave(Fmi2Slave):
         self._x: np.ndarray = np.zeros(len(model.STATES))
         self._model: UnitModel | None = None
         self._model_stale = True
+        self._failure: str | None = None  # set when initialization failed; every step then refuses
+        self._outputs_stale = False
         for p in model.PARAMETERS:
             self._register_parameter(p)
         for s in model.INPUTS:
@@ -80,7 +93,7 @@ class UnitSlave(Fmi2Slave):
                     variability=Fmi2Variability.continuous,
                     description=f"{s.description} [{s.unit}]",
                     getter=lambda n=s.name: self._inputs[n],
-                    setter=lambda v, n=s.name: self._inputs.__setitem__(n, float(v)),
+                    setter=lambda v, n=s.name: self._set_input(n, v),
                 )
             )
         for s in model.OUTPUTS:
@@ -91,7 +104,7 @@ class UnitSlave(Fmi2Slave):
                     variability=Fmi2Variability.continuous,
                     initial=Fmi2Initial.calculated,
                     description=f"{s.description} [{s.unit}]",
-                    getter=lambda n=s.name: self._outputs[n],
+                    getter=lambda n=s.name: self._output(n),
                 )
             )
         output_names = {s.name for s in model.OUTPUTS}
@@ -124,6 +137,24 @@ class UnitSlave(Fmi2Slave):
             )
         )
 
+    def _set_input(self, name: str, value: float) -> None:
+        value = float(value)
+        if value != self._inputs[name]:
+            self._inputs[name] = value
+            self._outputs_stale = True
+
+    def _output(self, name: str) -> float:
+        """Outputs follow inputs set since the last step (direct feed-through), evaluated lazily."""
+        if self._outputs_stale and self._model is not None and self._failure is None:
+            try:
+                self._model.check_inputs(self._inputs)  # a bad input keeps the last good outputs
+                self._x = self._model.resample(self._x)
+                self._outputs = self._model.outputs(self._time, self._x, self._inputs)
+            except Exception as error:  # noqa: BLE001 - see module docstring
+                self.log(f"{self.instance_name}: outputs not updated: {_describe(error)}", Fmi2Status.warning)
+        self._outputs_stale = False
+        return self._outputs[name]
+
     def _set_parameter(self, name: str, value: Any) -> None:
         self._parameters[name] = value
         self._model_stale = True
@@ -134,15 +165,28 @@ class UnitSlave(Fmi2Slave):
         self._time = float(start_time)
 
     def exit_initialization_mode(self) -> None:
-        self._guarded(self._initialize)
+        self._failure = None
+        try:
+            self._initialize()
+        except Exception as error:  # noqa: BLE001 - see module docstring: nothing may reach pythonfmu
+            self._fail(f"{self.instance_name}: initialization failed: {_describe(error)}")
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._failure is not None:
+            self.log(self._failure, Fmi2Status.error)
+            return False
         try:
             self._step(current_time, step_size)
-        except (InvalidValueError, StepFailedError) as error:
-            self.log(f"{self.instance_name} at t = {current_time:.6g} s: {error}", Fmi2Status.error)
+        except Exception as error:  # noqa: BLE001 - see module docstring
+            self.log(
+                f"{self.instance_name} at t = {current_time:.6g} s: {_describe(error)}", Fmi2Status.error
+            )
             return False
         return True
+
+    def _fail(self, message: str) -> None:
+        self._failure = message
+        self.log(message, Fmi2Status.error)
 
     def _initialize(self) -> None:
         self._model = self.MODEL(self._parameters)
@@ -150,6 +194,7 @@ class UnitSlave(Fmi2Slave):
         self._model.check_inputs(self._inputs)
         self._x = np.asarray(self._model.initial_state(self._time, self._inputs), dtype=float)
         self._outputs = self._model.outputs(self._time, self._x, self._inputs)
+        self._outputs_stale = False
 
     def _step(self, current_time: float, step_size: float) -> None:
         if self._model is None or self._model_stale:  # a tunable parameter changed
@@ -165,14 +210,7 @@ class UnitSlave(Fmi2Slave):
         self._x = x
         self._time = current_time + step_size
         self._outputs = self._model.outputs(self._time, self._x, self._inputs)
-
-    def _guarded(self, call: Any, *args: Any) -> None:
-        """Run ``call``; log a readable message before the exception reaches the host."""
-        try:
-            call(*args)
-        except (InvalidValueError, StepFailedError) as error:
-            self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
-            raise
+        self._outputs_stale = False
 
     # --- FMU state ---------------------------------------------------------------------------
 
@@ -183,15 +221,23 @@ class UnitSlave(Fmi2Slave):
             "inputs": dict(self._inputs),
             "parameters": dict(self._parameters),
             "outputs": dict(self._outputs),
+            "outputs_stale": self._outputs_stale,
         }
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        try:
+            self._restore(state)
+        except Exception as error:  # noqa: BLE001 - see module docstring
+            self._fail(f"{self.instance_name}: cannot restore FMU state: {_describe(error)}")
+
+    def _restore(self, state: dict[str, Any]) -> None:
         parameters_changed = state["parameters"] != self._parameters
         self._time = float(state["time"])
         self._x = np.array(state["x"], dtype=float)
         self._inputs = dict(state["inputs"])
         self._parameters = dict(state["parameters"])
         self._outputs = dict(state["outputs"])
+        self._outputs_stale = bool(state["outputs_stale"])
         if parameters_changed or self._model is None:
             self._model = self.MODEL(self._parameters)
         self._model_stale = False

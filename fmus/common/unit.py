@@ -71,3 +71,11 @@ class UnitModel(ABC):
     @abstractmethod
     def step(self, t: float, x: np.ndarray, u: Inputs, dt: float) -> np.ndarray:
         """The state at ``t + dt`` with ``u`` held over the step (stable implicit substeps)."""
+
+    def resample(self, x: np.ndarray) -> np.ndarray:
+        """The state to evaluate outputs with when new inputs are set at the current time.
+
+        Default: unchanged. A unit whose state remembers how long its inputs have been held
+        (the tire extrapolates the hub path over a step) resets that here.
+        """
+        return x

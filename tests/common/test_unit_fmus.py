@@ -97,11 +97,20 @@ def test_nan_input_is_refused_naming_the_input_and_the_host_survives(fmu_path, r
         ("suspension", "Fz_static", math.inf, "finite"),
     ],
 )
-def test_invalid_parameter_fails_initialization_naming_it(fmu_path, role, parameter, value, limit):
-    with LoadedFmu(fmu_path(OUR_MODEL[role])) as fmu:
-        with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):
+def test_invalid_parameter_is_refused_naming_it_and_the_host_survives(
+    fmu_path, role, parameter, value, limit
+):
+    # pythonfmu 0.7.0 cannot return fmi2Error from Python; initialization logs the error and
+    # every step is refused (fmi2Discard) with the message, see fmus/common/slave.py.
+    for _ in range(3):  # repeated failures must not corrupt the process
+        with LoadedFmu(fmu_path(OUR_MODEL[role])) as fmu:
             fmu.initialize(0.0, 1.0, {parameter: value})
-        assert any(parameter in m and limit in m for m in fmu.log.messages), fmu.log.messages
+            with pytest.raises(FMICallException, match="discard"):
+                fmu.slave.doStep(0.0, 1e-3)
+            messages = [m for m in fmu.log.messages if parameter in m and limit in m]
+            assert len(messages) >= 2, fmu.log.messages  # at initialization and at the refused step
+    result = simulate_fmu(fmu_path(OUR_MODEL[role]), 0.01, 1e-3)
+    assert all(np.all(np.isfinite(v)) for v in result.values())
 
 
 @pytest.mark.parametrize("role", ROLE_NAMES)

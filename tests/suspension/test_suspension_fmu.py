@@ -77,7 +77,9 @@ def test_fmu_rack_outboard_against_a_held_knuckle_pushes_the_rack_inboard(fmu):
 
 
 def test_fmu_rejects_an_invalid_parameter_naming_it(fmu):
+    # Initialization logs the error and every step is refused (see fmus/common/slave.py).
     with LoadedFmu(fmu) as f:
-        with pytest.raises(FMICallException):
-            f.initialize(0.0, 1.0, {"Klca": -1.0})
-        assert any("Klca" in m for m in f.log.messages), f.log.messages
+        f.initialize(0.0, 1.0, {"Klca": -1.0})
+        with pytest.raises(FMICallException, match="discard"):
+            f.slave.doStep(0.0, 1e-3)
+        assert any("Klca" in m and "> 0 N/m" in m for m in f.log.messages), f.log.messages

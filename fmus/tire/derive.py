@@ -1,0 +1,445 @@
+"""Symbolic derivation of the integration tire (thesis Ch. 6, App. A "Simulation Model").
+
+Run ``python -m fmus.tire.derive`` to regenerate ``fmus/tire/generated.py``. The generated module is
+plain Python (``math`` only): the FMU never imports sympy. A test re-runs this derivation in memory
+and checks that the file on disk matches it.
+
+Frame and angles (ISO 8855, seen from the left, +Y towards the viewer): X forward, Z up. The wheel
+spins about +Y; a forward-rolling wheel has a positive spin rate ``Omega0 = speed / R``. A point of
+the tread ring at ring angle ``theta`` (measured from the ring's reference mark) sits at the angle
+``psi_T + theta`` from the downward vertical, i.e. at ``R (-sin(psi_T + theta), -cos(psi_T + theta))``
+from the ring centre; it is in the contact patch when ``psi_T + theta = 0 (mod 2 pi)``. Likewise a
+point on the hub at ``psi_H + theta``. ``psi = spin_angle + phi``: the mean spin angle
+``spin_angle`` (a state, d/dt spin_angle = Omega0) plus the perturbation ``phi_H`` or ``phi_T``.
+
+Kinematics (Model 2 with hub translation, eq. 6.1-6.3, in the vehicle frame moving at ``speed``):
+
+* hub centre at ``(x_H, z_H)`` -- prescribed by the suspension;
+* tread-ring centre at ``(x_H + u_x, z_H + u_z)``;
+* no longitudinal slip: the ring's contact point keeps the road's velocity ``-speed``, so
+  ``d/dt (x_H + u_x) - R d(phi_T)/dt = 0``, i.e. ``u_x = R phi_T - x_H``. With a fixed hub this
+  is the thesis's and DESIGN's ``u_x = R phi_T``. The thesis kept ``u_x = R phi_T`` also with a
+  moving hub, which lets the ring slide on the road by ``x_H``; here the hub's fore-aft motion
+  deflects the tangential sidewall instead -- the mechanism the thesis itself names for Fig. 6.9
+  ("the ability of the hub to translate fore and aft and decrease the deflection in the sidewall").
+
+Energies (eq. 6.3-6.6 plus the sidewall elements of eq. 3.52-3.66):
+
+* T: uniform tread ring (mass mT, inertia mT R^2, by integrating the ring's velocity squared as
+  the thesis does), imbalance point mass m on the ring, uniform hub (mH, inertia mH RH^2),
+  counterbalance point mass mw on the hub; the spin ``Omega0`` is taken quasi-steady (a run-up
+  changes it slowly; the spin-acceleration torque is left out, see equations.py);
+* V: elastic sidewall springs kx u_x^2/2, ktheta (phi_T - phi_H)^2/2 and the radial spring with a
+  first-harmonic stiffness variation kz (1 + eps cos(psi_T + theta_k)) (u_zs + u_z)^2/2, and the
+  contact patch kT (u_cs - (z_H + u_z - z_RO))^2/2, both carrying the static wheel load
+  Fz_static (u_zs = Fz_static/kz, u_cs = Fz_static/kT); radial run-out
+  z_RO = A cos(psi_T + alpha_RO) (eq. 6.4). Where the load works against a nonuniformity that
+  depends on the ring angle (run-out slope, stiffness variation) it yields a rolling torque.
+* D (Rayleigh): sidewall viscous dampers cvx, cvz, cvtheta and the contact damper
+  cT (d/dt (z_H + u_z - z_RO))^2/2;
+* Q: the Maxwell element forces F1x, F2x, F1z, F2z, M1theta, M2theta (generalized forces, as in
+  the thesis's Model 5), and the harmonic force-variation sources at the contact patch: a vertical
+  road force Sz cos(psi_T + phase_Sz) on the ring and a rolling moment R Sx cos(psi_T + phase_Sx)
+  (a fore-aft shift of the load in the footprint; a tangential force at a no-slip contact point
+  does no work).
+
+Generalized coordinates q = (phi_H, phi_T, u_z); Lagrange's equations give M(q, t) q'' = f.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+#: Order of the state vector (must match equations.TireModel.STATES).
+STATE_NAMES = (
+    "spin_angle",
+    "phi_H",
+    "phi_T",
+    "u_z",
+    "phi_H_rate",
+    "phi_T_rate",
+    "u_z_rate",
+    "F1x",
+    "F2x",
+    "F1z",
+    "F2z",
+    "M1theta",
+    "M2theta",
+)
+#: Hub kinematics and the mean spin rate, the second argument of every generated function.
+HUB_NAMES = ("x_H", "z_H", "vx_H", "vz_H", "ax_H", "az_H", "Omega0")
+#: Model constants, the third argument. g*/r* are Maxwell gains k_i and relaxation rates k_i/c_i.
+PARAMETER_NAMES = (
+    "mT",
+    "R",
+    "mH",
+    "RH",
+    "m",
+    "theta_m",
+    "mw",
+    "theta_mw",
+    "kx",
+    "cvx",
+    "g1x",
+    "r1x",
+    "g2x",
+    "r2x",
+    "kz",
+    "cvz",
+    "g1z",
+    "r1z",
+    "g2z",
+    "r2z",
+    "ktheta",
+    "cvtheta",
+    "g1theta",
+    "r1theta",
+    "g2theta",
+    "r2theta",
+    "kT",
+    "cT",
+    "Fz_static",
+    "A_RO",
+    "alpha_RO",
+    "eps_kz",
+    "theta_kz",
+    "Sx",
+    "phase_Sx",
+    "Sz",
+    "phase_Sz",
+)
+
+
+@dataclass
+class Derivation:
+    """The symbolic model: energies, equations of motion and output expressions."""
+
+    x: list[sp.Symbol]  # state symbols in STATE_NAMES order
+    hub: list[sp.Symbol]
+    par: list[sp.Symbol]
+    kinetic: sp.Expr  # T in terms of state symbols
+    potential: sp.Expr  # V
+    dissipation: sp.Expr  # Rayleigh D
+    mass_matrix: sp.Matrix  # M(q, t), 3x3
+    forcing: sp.Matrix  # f with M q'' = f
+    rhs: sp.Matrix  # dx/dt, 13x1
+    hub_forces: dict[str, sp.Expr]  # output expressions (need phi_H_acc)
+    phi_H_acc: sp.Symbol
+    energy: sp.Expr
+
+
+def derive() -> Derivation:
+    """Lagrange's equations of the integration tire from T, V, D and Q."""
+    t = sp.Symbol("t")
+    S = {n: sp.Symbol(n, real=True) for n in STATE_NAMES + HUB_NAMES + PARAMETER_NAMES}
+    g = S.__getitem__
+    R, RH, mT, mH, m, mw = g("R"), g("RH"), g("mT"), g("mH"), g("m"), g("mw")
+    Omega0 = g("Omega0")
+
+    # Time functions: generalized coordinates, prescribed hub motion, mean spin angle.
+    phi_H, phi_T, u_z = (sp.Function(n)(t) for n in ("phi_H", "phi_T", "u_z"))
+    x_H, z_H = sp.Function("x_H")(t), sp.Function("z_H")(t)
+    spin = sp.Function("spin_angle")(t)
+    q = [phi_H, phi_T, u_z]
+
+    psi_H = spin + phi_H
+    psi_T = spin + phi_T
+    # No slip at the road: the ring's contact point moves with the road.
+    u_x = R * phi_T - x_H
+    ring_centre = sp.Matrix([x_H + u_x, z_H + u_z])
+    hub_centre = sp.Matrix([x_H, z_H])
+
+    def on_circle(radius: sp.Expr, angle: sp.Expr) -> sp.Matrix:
+        return sp.Matrix([-radius * sp.sin(angle), -radius * sp.cos(angle)])
+
+    def speed_sq(pos: sp.Matrix) -> sp.Expr:
+        v = pos.diff(t)
+        return (v.T * v)[0, 0]
+
+    theta = sp.Symbol("theta", real=True)
+    # Uniform rings by integrating over the ring, as the thesis's Maple code (T1, T3), with
+    # rho = m / (2 pi R).
+    ring_point = ring_centre + on_circle(R, psi_T + theta)
+    hub_point = hub_centre + on_circle(RH, psi_H + theta)
+    T_ring = mT / (4 * sp.pi) * sp.integrate(sp.expand(speed_sq(ring_point)), (theta, 0, 2 * sp.pi))
+    T_hub = mH / (4 * sp.pi) * sp.integrate(sp.expand(speed_sq(hub_point)), (theta, 0, 2 * sp.pi))
+    T_imb = m / 2 * speed_sq(ring_centre + on_circle(R, psi_T + g("theta_m")))
+    T_cb = mw / 2 * speed_sq(hub_centre + on_circle(RH, psi_H + g("theta_mw")))
+    T = T_ring + T_hub + T_imb + T_cb
+
+    # Stored energy: sidewall springs (the radial one with a first-harmonic stiffness variation,
+    # preloaded by the static wheel load) and the contact patch with radial run-out.
+    Fz = g("Fz_static")
+    kz, kT = g("kz"), g("kT")
+    z_RO = g("A_RO") * sp.cos(psi_T + g("alpha_RO"))
+    kz_local = kz * (1 + g("eps_kz") * sp.cos(psi_T + g("theta_kz")))
+    contact_compression = Fz / kT - (z_H + u_z - z_RO)
+    V = (
+        g("kx") * u_x**2 / 2
+        + g("ktheta") * (phi_T - phi_H) ** 2 / 2
+        + kz_local * (Fz / kz + u_z) ** 2 / 2
+        + kT * contact_compression**2 / 2
+    )
+    D = (
+        g("cvx") * u_x.diff(t) ** 2 / 2
+        + g("cvz") * u_z.diff(t) ** 2 / 2
+        + g("cvtheta") * (phi_T - phi_H).diff(t) ** 2 / 2
+        + g("cT") * contact_compression.diff(t) ** 2 / 2
+    )
+    # Generalized forces of the Maxwell elements (acting on the hub along +delta, on the ring
+    # along -delta) and of the contact-patch force-variation sources.
+    Fmx = g("F1x") + g("F2x")
+    Fmz = g("F1z") + g("F2z")
+    Mm = g("M1theta") + g("M2theta")
+    Sx = g("Sx") * sp.cos(psi_T + g("phase_Sx"))
+    Sz = g("Sz") * sp.cos(psi_T + g("phase_Sz"))
+    deltas = (u_x, u_z, phi_T - phi_H)
+    maxwell = (Fmx, Fmz, Mm)
+    Q = [
+        -sum(F * d.diff(qi) for F, d in zip(maxwell, deltas, strict=True))
+        + (R * Sx if qi is phi_T else 0)
+        + (Sz if qi is u_z else 0)
+        for qi in q
+    ]
+
+    # Replace time functions by symbols: q, q', q'', hub kinematics, d(spin)/dt = Omega0.
+    qd = [g("phi_H_rate"), g("phi_T_rate"), g("u_z_rate")]
+    qdd = [sp.Symbol(n + "_acc", real=True) for n in ("phi_H", "phi_T", "u_z")]
+    subs_order = []
+    for fn, s1, s2, s0 in zip(q, qd, qdd, (g("phi_H"), g("phi_T"), g("u_z")), strict=True):
+        subs_order += [(fn.diff(t, 2), s2), (fn.diff(t), s1), (fn, s0)]
+    subs_order += [
+        (x_H.diff(t, 2), g("ax_H")),
+        (x_H.diff(t), g("vx_H")),
+        (x_H, g("x_H")),
+        (z_H.diff(t, 2), g("az_H")),
+        (z_H.diff(t), g("vz_H")),
+        (z_H, g("z_H")),
+        (spin.diff(t, 2), 0),
+        (spin.diff(t), Omega0),
+        (spin, g("spin_angle")),
+    ]
+
+    def to_symbols(expr: sp.Expr) -> sp.Expr:
+        for old, new in subs_order:
+            expr = expr.subs(old, new)
+        return expr
+
+    L = T - V
+    eqs = []
+    for qi, Qi in zip(q, Q, strict=True):
+        dL_dqd = L.diff(qi.diff(t))
+        eq = dL_dqd.diff(t) - L.diff(qi) + D.diff(qi.diff(t)) - Qi
+        eqs.append(sp.expand(to_symbols(eq)))
+    zero = {s: 0 for s in qdd}
+    Mmat = sp.Matrix(3, 3, lambda i, j: sp.trigsimp(eqs[i].coeff(qdd[j])))
+    forcing = sp.Matrix([sp.expand(-eqs[i].subs(zero)) for i in range(3)])
+    # The equations are linear in q'': nothing is lost by splitting them into M q'' - f.
+    for i in range(3):
+        residual = eqs[i] - sum(Mmat[i, j] * qdd[j] for j in range(3)) + forcing[i]
+        assert sp.trigsimp(sp.expand(residual)) == 0, residual
+    acc = _solve_mass_matrix(Mmat, forcing)
+
+    # Maxwell elements: dF_i/dt = -(k_i/c_i) F_i + k_i d(delta)/dt (eq. 3.54-3.55, 3.59-3.60).
+    delta_rates = [to_symbols(d.diff(t)) for d in deltas]
+    maxwell_rhs = []
+    for name, rate in zip(("x", "z", "theta"), delta_rates, strict=True):
+        for i in (1, 2):
+            force = g(f"F{i}{name}") if name != "theta" else g(f"M{i}theta")
+            maxwell_rhs.append(-g(f"r{i}{name}") * force + g(f"g{i}{name}") * rate)
+    # Order of STATE_NAMES: F1x, F2x, F1z, F2z, M1theta, M2theta.
+    rhs = sp.Matrix([Omega0, *qd, *acc, *maxwell_rhs])
+
+    # Force of the wheel on the spindle: sidewall element forces (on the hub along +delta) plus the
+    # reaction of the counterbalance mass to its acceleration relative to the hub centre (thesis
+    # p. 23). The radial element includes the static wheel load.
+    x_s = [g(n) for n in STATE_NAMES]
+    sidewall_x = to_symbols(g("kx") * u_x + g("cvx") * u_x.diff(t)) + Fmx
+    sidewall_z = to_symbols(kz_local * (Fz / kz + u_z) + g("cvz") * u_z.diff(t)) + Fmz
+    r_cb = on_circle(RH, psi_H + g("theta_mw"))
+    cb_force = (-mw * r_cb.diff(t, 2)).applyfunc(to_symbols)
+    cb_force = cb_force.subs(qdd[0], sp.Symbol("phi_H_acc", real=True))
+    road_load = to_symbols(kT * contact_compression + g("cT") * contact_compression.diff(t))
+    outputs = {
+        "Fx_sidewall": sp.expand(sidewall_x),
+        "Fz_sidewall": sp.expand(sidewall_z),
+        "Fx_counterbalance": sp.expand(cb_force[0]),
+        "Fz_counterbalance": sp.expand(cb_force[1]),
+        "Fz_road": sp.expand(road_load),
+        "u_x": to_symbols(u_x),
+    }
+
+    # Mechanical energy of the motion relative to steady rolling: kinetic energy of the
+    # perturbation velocities (q' M q' / 2) plus the springs' stored energy relative to the static
+    # state (with the hub and ring at rest); the Maxwell springs' part is added in equations.py.
+    qd_vec = sp.Matrix(qd)
+    V_sym = to_symbols(V)
+    V_static = V_sym.subs({g("phi_H"): 0, g("phi_T"): 0, g("u_z"): 0, g("x_H"): 0, g("z_H"): 0})
+    energy = sp.Rational(1, 2) * (qd_vec.T * Mmat * qd_vec)[0, 0] + V_sym - V_static
+
+    return Derivation(
+        x=x_s,
+        hub=[g(n) for n in HUB_NAMES],
+        par=[g(n) for n in PARAMETER_NAMES],
+        kinetic=to_symbols(T),
+        potential=V_sym,
+        dissipation=to_symbols(D),
+        mass_matrix=Mmat,
+        forcing=forcing,
+        rhs=rhs,
+        hub_forces=outputs,
+        phi_H_acc=sp.Symbol("phi_H_acc", real=True),
+        energy=energy,
+    )
+
+
+def _solve_mass_matrix(M: sp.Matrix, f: sp.Matrix) -> list[sp.Expr]:
+    """q'' = M^-1 f, exploiting the block structure M = diag(a, [[b, c], [c, d]])."""
+    assert M[0, 1] == 0 and M[0, 2] == 0 and M[1, 0] == 0 and M[2, 0] == 0, M
+    det = sp.Symbol("_det")
+    acc_H = f[0] / M[0, 0]
+    acc_T = (M[2, 2] * f[1] - M[1, 2] * f[2]) / det
+    acc_z = (M[1, 1] * f[2] - M[2, 1] * f[1]) / det
+    det_expr = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
+    return [acc_H, acc_T.subs(det, det_expr), acc_z.subs(det, det_expr)]
+
+
+# ----------------------------------------------------------------------------- code generation
+
+_HEADER = '''"""Equations of motion of the integration tire, GENERATED by fmus/tire/derive.py -- do not edit.
+
+Regenerate with ``python -m fmus.tire.derive``. Plain Python + math (no sympy at run time).
+Arguments: ``x`` the state (list, STATE_NAMES order), ``hub`` the hub kinematics and mean spin rate
+(HUB_NAMES), ``par`` the model constants (PARAMETER_NAMES; see derive.py for their meaning).
+"""
+
+from math import cos, sin
+
+STATE_NAMES = {states!r}
+HUB_NAMES = {hub!r}
+PARAMETER_NAMES = {par!r}
+'''
+
+
+def _printer() -> PythonCodePrinter:
+    return PythonCodePrinter({"fully_qualified_modules": False, "standard": "python3"})
+
+
+def _function(name: str, doc: str, args: str, unpack: list[str], exprs: list[sp.Expr], ret: str) -> str:
+    """Source of one function: unpack arguments, common subexpressions, return ``ret``."""
+    printer = _printer()
+    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_c"), optimizations="basic")
+    lines = [f"def {name}({args}):", f'    """{doc}"""']
+    lines += [f"    {u}" for u in unpack]
+    for sym, expr in replacements:
+        lines.append(f"    {printer.doprint(sym)} = {printer.doprint(expr)}")
+    body = ", ".join(printer.doprint(e) for e in reduced)
+    lines.append(f"    return {ret.format(body=body)}")
+    return "\n".join(lines) + "\n"
+
+
+def _unpack(names: tuple[str, ...], arg: str, used: set[str]) -> str:
+    """``a, _, c = arg``: unpack only what the function uses (unused names become ``_``)."""
+    return ", ".join(n if n in used else "_" for n in names) + f" = {arg}"
+
+
+def generate_source(d: Derivation | None = None) -> str:
+    """The text of generated.py (deterministic for a given sympy version)."""
+    d = derive() if d is None else d
+    x_syms = d.x
+
+    def unpack_for(exprs: list[sp.Expr]) -> list[str]:
+        used = {str(s) for e in exprs for s in e.free_symbols}
+        return [
+            _unpack(STATE_NAMES, "x", used),
+            _unpack(HUB_NAMES, "hub", used),
+            _unpack(PARAMETER_NAMES, "par", used),
+        ]
+
+    rhs = list(d.rhs)
+    jac = d.rhs.jacobian(sp.Matrix(x_syms))
+    rows, cols, entries = [], [], []
+    for i in range(jac.rows):
+        for j in range(jac.cols):
+            if jac[i, j] != 0:
+                rows.append(i)
+                cols.append(j)
+                entries.append(jac[i, j])
+    out_names = list(d.hub_forces)
+    outs = [d.hub_forces[n] for n in out_names]
+
+    src = _HEADER.format(states=STATE_NAMES, hub=HUB_NAMES, par=PARAMETER_NAMES)
+    src += f"\nJACOBIAN_ROWS = {tuple(rows)!r}\nJACOBIAN_COLS = {tuple(cols)!r}\n"
+    src += f"OUTPUT_NAMES = {tuple(out_names)!r}\n\n\n"
+    src += _function(
+        "rhs", "dx/dt as a list (the 13 state derivatives).", "x, hub, par", unpack_for(rhs), rhs, "[{body}]"
+    )
+    src += "\n\n" + _function(
+        "jacobian_entries",
+        "Nonzero entries of d(rhs)/dx at (JACOBIAN_ROWS, JACOBIAN_COLS).",
+        "x, hub, par",
+        unpack_for(entries),
+        entries,
+        "[{body}]",
+    )
+    src += "\n\n" + _function(
+        "hub_outputs",
+        "OUTPUT_NAMES values; phi_H_acc is the hub's angular acceleration from rhs.",
+        "x, hub, par, phi_H_acc",
+        unpack_for(outs),
+        outs,
+        "({body})",
+    )
+    src += "\n\n" + _function(
+        "mechanical_energy",
+        "Kinetic energy of the perturbation motion plus spring energy relative to the static state.",
+        "x, hub, par",
+        unpack_for([d.energy]),
+        [d.energy],
+        "{body}",
+    )
+    return src
+
+
+def ruff_format(text: str, filename: pathlib.Path) -> str:
+    """``text`` as ``ruff format`` (the project's code style, pyproject.toml) would write it."""
+    repo = pathlib.Path(__file__).resolve().parents[2]
+    done = subprocess.run(
+        [sys.executable, "-m", "ruff", "format", "--stdin-filename", str(filename), "-"],
+        input=text,
+        capture_output=True,
+        text=True,
+        cwd=repo,
+        check=True,
+    )
+    return done.stdout
+
+
+GENERATED_PATH = pathlib.Path(__file__).with_name("generated.py")
+
+
+def formatted_source(d: Derivation | None = None) -> str:
+    """generated.py exactly as written: the generated source in the project's code style."""
+    return ruff_format(generate_source(d), GENERATED_PATH)
+
+
+def main() -> None:
+    target = GENERATED_PATH
+    text = formatted_source()
+    fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, target)
+    print(f"wrote {target}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,59 @@
+"""Exceptions of the co-simulation master. Every message names what failed and where."""
+
+from __future__ import annotations
+
+
+class MasterError(Exception):
+    """Base class of all errors raised by the master."""
+
+
+class UnsafeInputError(MasterError):
+    """An archive or XML file was refused because reading it could harm the machine
+    (path traversal, absolute member paths, zip bombs, DTD/entity declarations)."""
+
+
+class SystemStructureError(MasterError):
+    """The SSP/SSD is malformed, inconsistent with itself, or with the FMUs it references."""
+
+
+class ParameterError(MasterError):
+    """A parameter value names no variable, has the wrong type, or cannot be set."""
+
+
+class SimulationError(MasterError):
+    """A run stopped before its stop time. `partial_result` holds what was computed."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.partial_result = None
+
+
+class DivergenceError(SimulationError):
+    """An exchanged value became non-finite or exploded."""
+
+
+class FMUError(SimulationError):
+    """An FMU returned fmi2Discard, fmi2Error or fmi2Fatal.
+
+    `component` is the SSD component name, `function` the FMI function, `status` the FMI
+    status code and `log` the FMU's recent log messages.
+    """
+
+    def __init__(
+        self, component: str, function: str, status: int, log: list[str], time: float | None
+    ) -> None:
+        labels = ["ok", "warning", "discard", "error", "fatal", "pending"]
+        label = labels[status] if 0 <= status < len(labels) else f"illegal status {status}"
+        where = f" at t = {time:.9g} s" if time is not None else ""
+        outcome = f"returned fmi2{label.capitalize()}" if function.startswith("fmi2") else "failed"
+        message = f"component '{component}': {function} {outcome}{where}"
+        if log:
+            message += "\nFMU log:\n  " + "\n  ".join(log)
+        else:
+            message += " (the FMU logged nothing)"
+        super().__init__(message)
+        self.component = component
+        self.function = function
+        self.status = status
+        self.log = log
+        self.time = time

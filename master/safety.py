@@ -1,0 +1,132 @@
+"""Safe handling of untrusted archives (SSP, FMU) and XML files.
+
+Archives: every member is checked before anything is written. Refused are absolute member
+paths (``/x``, ``\\x``, ``C:x``), members with a ``..`` component, symbolic links, more than
+`ArchiveLimits.max_members` members, a total uncompressed size above
+`ArchiveLimits.max_total_bytes` (default 500 MB), and any member larger than
+`ArchiveLimits.ratio_min_bytes` whose compression ratio exceeds `ArchiveLimits.max_ratio`
+(a zip-bomb signature). The uncompressed sizes in the central directory bound what
+`zipfile` will produce, so the checks hold even for archives that lie about their content.
+
+XML: a document with a DOCTYPE (hence any ENTITY declaration, internal or external) is
+refused before it is parsed into a tree, so neither entity-expansion bombs nor external
+entities can be used. xml.etree is used (no extra dependency).
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import xml.etree.ElementTree as ET
+import xml.parsers.expat
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath
+
+from .errors import UnsafeInputError
+
+
+@dataclass(frozen=True)
+class ArchiveLimits:
+    max_total_bytes: int = 500 * 1024 * 1024
+    max_members: int = 10_000
+    max_ratio: float = 200.0
+    ratio_min_bytes: int = 1024 * 1024
+
+
+DEFAULT_LIMITS = ArchiveLimits()
+
+
+def _member_problem(info: zipfile.ZipInfo) -> str | None:
+    name = info.filename
+    if name.startswith(("/", "\\")) or (len(name) > 1 and name[1] == ":"):
+        return "has an absolute path"
+    parts = PurePosixPath(name.replace("\\", "/")).parts
+    if ".." in parts:
+        return "has a '..' path component"
+    mode = info.external_attr >> 16
+    if stat.S_ISLNK(mode):
+        return "is a symbolic link"
+    return None
+
+
+def check_archive(archive: Path, limits: ArchiveLimits = DEFAULT_LIMITS) -> list[zipfile.ZipInfo]:
+    """Return the members of a zip archive, or raise UnsafeInputError naming the problem."""
+    archive = Path(archive)
+    try:
+        zf = zipfile.ZipFile(archive)
+    except (zipfile.BadZipFile, OSError) as e:
+        raise UnsafeInputError(f"{archive}: not a readable zip archive ({e})") from e
+    with zf:
+        members = zf.infolist()
+    if len(members) > limits.max_members:
+        raise UnsafeInputError(f"{archive}: {len(members)} members exceed the limit of {limits.max_members}")
+    total = 0
+    for info in members:
+        problem = _member_problem(info)
+        if problem:
+            raise UnsafeInputError(f"{archive}: member '{info.filename}' {problem}; refusing to extract")
+        total += info.file_size
+        if info.file_size >= limits.ratio_min_bytes:
+            ratio = info.file_size / max(info.compress_size, 1)
+            if ratio > limits.max_ratio:
+                raise UnsafeInputError(
+                    f"{archive}: member '{info.filename}' expands {ratio:.0f}x "
+                    f"({info.file_size} bytes from {info.compress_size}); the limit is "
+                    f"{limits.max_ratio:.0f}x (zip bomb?); refusing to extract"
+                )
+    if total > limits.max_total_bytes:
+        raise UnsafeInputError(
+            f"{archive}: total uncompressed size {total} bytes exceeds the limit of "
+            f"{limits.max_total_bytes} bytes; refusing to extract"
+        )
+    return members
+
+
+def safe_extract(archive: Path, destination: Path, limits: ArchiveLimits = DEFAULT_LIMITS) -> Path:
+    """Check `archive` (see module docstring) and extract it into `destination`."""
+    members = check_archive(archive, limits)
+    destination = Path(destination).resolve()
+    destination.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(archive) as zf:
+        for info in members:
+            target = (destination / info.filename).resolve()
+            if os.path.commonpath([destination, target]) != str(destination):
+                raise UnsafeInputError(f"{archive}: member '{info.filename}' would leave {destination}")
+            zf.extract(info, destination)
+    return destination
+
+
+def _refuse_doctype(*_args) -> None:
+    raise UnsafeInputError("DOCTYPE")
+
+
+def parse_xml(data: bytes, what: str) -> ET.Element:
+    """Parse an XML document, refusing DOCTYPE and ENTITY declarations; `what` names it in errors."""
+    scanner = xml.parsers.expat.ParserCreate()
+    scanner.StartDoctypeDeclHandler = _refuse_doctype
+    scanner.EntityDeclHandler = _refuse_doctype
+    try:
+        scanner.Parse(data, True)
+    except UnsafeInputError:
+        raise UnsafeInputError(
+            f"{what}: XML with a DOCTYPE/ENTITY declaration is refused (entities could read files "
+            "or expand without bound)"
+        ) from None
+    except xml.parsers.expat.ExpatError as e:
+        raise UnsafeInputError(f"{what}: malformed XML ({e})") from e
+    return ET.fromstring(data)
+
+
+def read_xml(path: Path) -> ET.Element:
+    path = Path(path)
+    return parse_xml(path.read_bytes(), str(path))
+
+
+def check_fmu_archive(fmu: Path, limits: ArchiveLimits = DEFAULT_LIMITS) -> None:
+    """Check an FMU archive and its modelDescription.xml before FMPy opens it."""
+    members = check_archive(fmu, limits)
+    if not any(m.filename == "modelDescription.xml" for m in members):
+        raise UnsafeInputError(f"{fmu}: no modelDescription.xml; not an FMU")
+    with zipfile.ZipFile(fmu) as zf:
+        parse_xml(zf.read("modelDescription.xml"), f"{fmu}!modelDescription.xml")

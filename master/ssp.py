@@ -1,0 +1,464 @@
+"""Load a co-simulation system from an SSP 1.0 archive or directory.
+
+A system is read from either a ``.ssp`` archive (a zip; extracted safely, see
+`master.safety`) or a directory holding ``SystemStructure.ssd``. Supported SSD content:
+
+- one ``ssd:System`` with ``ssd:Component`` elements (``source`` = path of the FMU relative
+  to the SSP root, e.g. ``resources/Tire.fmu``), each with ``ssd:Connectors`` whose type is
+  given by an ``ssc:Real``/``ssc:Integer``/``ssc:Boolean``/``ssc:String`` child (``unit`` on Real);
+- ``ssd:Connections`` between component connectors (``startElement.startConnector ->
+  endElement.endConnector``);
+- ``ssd:ParameterBindings`` on the system (names ``component.variable``, after the binding's
+  ``prefix``) or on a component (names ``variable``), referencing a ``.ssv`` file via
+  ``source`` or holding an inline ``ssv:ParameterSet``;
+- ``ssd:DefaultExperiment`` ``startTime``/``stopTime``, and the communication step in an
+  annotation of type `STEP_ANNOTATION_TYPE`::
+
+      <ssd:DefaultExperiment startTime="0" stopTime="2">
+        <ssd:Annotations>
+          <ssc:Annotation type="org.nibble.master">
+            <nibble:CoSimulation xmlns:nibble="urn:nibble:master:1" stepSize="0.004"/>
+          </ssc:Annotation>
+        </ssd:Annotations>
+      </ssd:DefaultExperiment>
+
+`check_system` then validates the system against itself and against every FMU's
+modelDescription (connectors exist as FMU variables with the same causality and type,
+connected connectors agree in type and unit, outputs feed inputs, each input has at most
+one source) and fails before anything is simulated.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+from urllib.parse import unquote, urlparse
+from xml.etree.ElementTree import Element
+
+from .errors import SystemStructureError
+from .safety import DEFAULT_LIMITS, ArchiveLimits, check_fmu_archive, read_xml, safe_extract
+
+SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+NIBBLE_NS = "urn:nibble:master:1"
+STEP_ANNOTATION_TYPE = "org.nibble.master"
+SSD_FILE = "SystemStructure.ssd"
+
+TYPES = ("Real", "Integer", "Boolean", "String")
+KINDS = ("input", "output", "parameter", "calculatedParameter", "inout")
+
+
+def _q(ns: str, tag: str) -> str:
+    return f"{{{ns}}}{tag}"
+
+
+@dataclass
+class Connector:
+    name: str
+    kind: str  # input | output | parameter | calculatedParameter | inout
+    type: str = "Real"  # Real | Integer | Boolean | String
+    unit: str | None = None
+
+
+@dataclass
+class Component:
+    name: str
+    source: str  # path of the FMU relative to the SSP root, e.g. "resources/Tire.fmu"
+    connectors: list[Connector] = field(default_factory=list)
+
+    def connector(self, name: str) -> Connector | None:
+        return next((c for c in self.connectors if c.name == name), None)
+
+
+@dataclass(frozen=True)
+class Connection:
+    start_element: str
+    start_connector: str
+    end_element: str
+    end_connector: str
+
+    @property
+    def label(self) -> str:
+        return f"{self.start_element}.{self.start_connector} -> {self.end_element}.{self.end_connector}"
+
+
+@dataclass
+class DefaultExperiment:
+    start_time: float = 0.0
+    stop_time: float | None = None
+    step_size: float | None = None
+
+
+@dataclass
+class ParameterValue:
+    """A typed value from a parameter set; `type` is Real/Integer/Boolean/String."""
+
+    value: float | int | bool | str
+    type: str = "Real"
+    unit: str | None = None
+
+
+@dataclass
+class System:
+    name: str
+    components: list[Component]
+    connections: list[Connection]
+    default_experiment: DefaultExperiment
+    parameters: dict[str, ParameterValue]  # "component.variable" -> value
+    root: Path  # directory holding SystemStructure.ssd (extracted archive or the given directory)
+    ssd_path: Path
+
+    def component(self, name: str) -> Component:
+        for c in self.components:
+            if c.name == name:
+                return c
+        raise SystemStructureError(f"{self.ssd_path}: no component named '{name}'")
+
+    def fmu_path(self, component: Component) -> Path:
+        return _resolve_source(self.root, component.source, f"component '{component.name}'")
+
+
+def _resolve_source(root: Path, source: str, what: str) -> Path:
+    parsed = urlparse(source)
+    if parsed.scheme == "file":
+        raise SystemStructureError(
+            f"{what}: absolute source URI '{source}' is not allowed; use a relative path"
+        )
+    if parsed.scheme and len(parsed.scheme) > 1:
+        raise SystemStructureError(f"{what}: source '{source}' must be a relative path inside the SSP")
+    path = unquote(parsed.path)
+    if PurePosixPath(path).is_absolute() or (len(path) > 1 and path[1] == ":"):
+        raise SystemStructureError(f"{what}: absolute source path '{source}' is not allowed")
+    return (root / path).resolve()
+
+
+def _float(element: Element, attribute: str, where: str) -> float | None:
+    text = element.get(attribute)
+    if text is None:
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise SystemStructureError(f"{where}: attribute {attribute}='{text}' is not a number") from None
+
+
+def _parse_connector(element: Element, where: str) -> Connector:
+    name = element.get("name")
+    kind = element.get("kind")
+    if not name:
+        raise SystemStructureError(f"{where}: connector without a name")
+    if kind not in KINDS:
+        raise SystemStructureError(f"{where}: connector '{name}' has kind '{kind}'; expected one of {KINDS}")
+    type_name, unit = "Real", None  # SSP: an untyped connector takes the type of the FMU variable
+    for type_element in element:
+        tag = type_element.tag
+        if tag.startswith(f"{{{SSC_NS}}}") and tag.split("}")[1] in TYPES + ("Enumeration", "Binary"):
+            type_name = tag.split("}")[1]
+            unit = type_element.get("unit")
+    return Connector(name=name, kind=kind, type=type_name, unit=unit)
+
+
+def _parse_value(parameter: Element, where: str) -> ParameterValue:
+    name = parameter.get("name")
+    for type_name in TYPES:
+        entry = parameter.find(_q(SSV_NS, type_name))
+        if entry is None:
+            continue
+        text = entry.get("value")
+        if text is None:
+            raise SystemStructureError(f"{where}: parameter '{name}' has no value")
+        try:
+            if type_name == "Real":
+                value: float | int | bool | str = float(text)
+            elif type_name == "Integer":
+                value = int(text)
+            elif type_name == "Boolean":
+                if text not in ("true", "false", "1", "0"):
+                    raise ValueError(text)
+                value = text in ("true", "1")
+            else:
+                value = text
+        except ValueError:
+            raise SystemStructureError(
+                f"{where}: parameter '{name}' value '{text}' is not a {type_name}"
+            ) from None
+        return ParameterValue(value=value, type=type_name, unit=entry.get("unit"))
+    raise SystemStructureError(f"{where}: parameter '{name}' has no Real/Integer/Boolean/String value")
+
+
+def parse_parameter_set(root: Element, where: str) -> dict[str, ParameterValue]:
+    """Values of an ``ssv:ParameterSet`` element, by parameter name."""
+    if root.tag != _q(SSV_NS, "ParameterSet"):
+        raise SystemStructureError(
+            f"{where}: root element is {root.tag}, expected ssv:ParameterSet (SSP 1.0)"
+        )
+    values: dict[str, ParameterValue] = {}
+    for parameter in root.iter(_q(SSV_NS, "Parameter")):
+        name = parameter.get("name")
+        if not name:
+            raise SystemStructureError(f"{where}: parameter without a name")
+        values[name] = _parse_value(parameter, where)
+    return values
+
+
+def read_ssv(path: Path) -> dict[str, ParameterValue]:
+    """Read a ``.ssv`` parameter set file."""
+    return parse_parameter_set(read_xml(path), str(path))
+
+
+def _parameter_bindings(
+    element: Element, root: Path, where: str, owner: str | None
+) -> dict[str, ParameterValue]:
+    values: dict[str, ParameterValue] = {}
+    bindings = element.find(_q(SSD_NS, "ParameterBindings"))
+    if bindings is None:
+        return values
+    for binding in bindings.findall(_q(SSD_NS, "ParameterBinding")):
+        prefix = binding.get("prefix", "")
+        source = binding.get("source")
+        inline = binding.find(f"{_q(SSD_NS, 'ParameterValues')}/{_q(SSV_NS, 'ParameterSet')}")
+        if source:
+            if binding.get("sourceBase", "SSD") != "SSD":
+                raise SystemStructureError(
+                    f"{where}: ParameterBinding sourceBase='component' is not supported"
+                )
+            bound = read_ssv(_resolve_source(root, source, f"{where}: ParameterBinding"))
+        elif inline is not None:
+            bound = parse_parameter_set(inline, f"{where}: inline ParameterSet")
+        else:
+            raise SystemStructureError(f"{where}: ParameterBinding has neither a source nor inline values")
+        for name, value in bound.items():
+            if prefix and not name.startswith(prefix):
+                continue
+            name = name[len(prefix) :]
+            values[f"{owner}.{name}" if owner else name] = value
+    return values
+
+
+def _parse_default_experiment(root: Element, where: str) -> DefaultExperiment:
+    element = root.find(_q(SSD_NS, "DefaultExperiment"))
+    experiment = DefaultExperiment()
+    if element is None:
+        return experiment
+    start = _float(element, "startTime", where)
+    experiment.start_time = 0.0 if start is None else start
+    experiment.stop_time = _float(element, "stopTime", where)
+    for annotation in element.iter(_q(SSC_NS, "Annotation")):
+        if annotation.get("type") != STEP_ANNOTATION_TYPE:
+            continue
+        for child in annotation:
+            if child.get("stepSize") is not None:
+                experiment.step_size = _float(child, "stepSize", where)
+    return experiment
+
+
+def parse_ssd(ssd_path: Path, root: Path | None = None) -> System:
+    """Parse ``SystemStructure.ssd`` (and the ``.ssv`` files it binds) into a `System`."""
+    ssd_path = Path(ssd_path)
+    root = ssd_path.parent if root is None else Path(root)
+    where = str(ssd_path)
+    document = read_xml(ssd_path)
+    if document.tag != _q(SSD_NS, "SystemStructureDescription"):
+        raise SystemStructureError(
+            f"{where}: root element is {document.tag}; expected ssd:SystemStructureDescription of SSP 1.0 "
+            f"(namespace {SSD_NS})"
+        )
+    version = document.get("version", "")
+    if not version.startswith("1."):
+        raise SystemStructureError(f"{where}: SSD version '{version}' is not supported (expected 1.0)")
+    system_element = document.find(_q(SSD_NS, "System"))
+    if system_element is None:
+        raise SystemStructureError(f"{where}: no ssd:System element")
+    components: list[Component] = []
+    elements = system_element.find(_q(SSD_NS, "Elements"))
+    for element in [] if elements is None else list(elements):
+        tag = element.tag.split("}")[-1]
+        if tag == "System":
+            raise SystemStructureError(f"{where}: nested system '{element.get('name')}' is not supported")
+        if tag != "Component":
+            continue
+        name = element.get("name")
+        source = element.get("source")
+        if not name or not source:
+            raise SystemStructureError(f"{where}: a component needs a name and a source")
+        if any(c.name == name for c in components):
+            raise SystemStructureError(f"{where}: two components are named '{name}'")
+        if element.get("implementation", "any") == "ModelExchange":
+            raise SystemStructureError(
+                f"{where}: component '{name}' asks for ModelExchange; only CoSimulation"
+            )
+        connectors_element = element.find(_q(SSD_NS, "Connectors"))
+        connectors = [
+            _parse_connector(c, f"{where}: component '{name}'")
+            for c in (
+                [] if connectors_element is None else connectors_element.findall(_q(SSD_NS, "Connector"))
+            )
+        ]
+        components.append(Component(name=name, source=source, connectors=connectors))
+    connections: list[Connection] = []
+    connections_element = system_element.find(_q(SSD_NS, "Connections"))
+    for c in [] if connections_element is None else connections_element.findall(_q(SSD_NS, "Connection")):
+        start, end = c.get("startElement"), c.get("endElement")
+        if not start or not end:
+            raise SystemStructureError(
+                f"{where}: connection {start}.{c.get('startConnector')} -> {end}.{c.get('endConnector')} "
+                "uses a connector of the system itself; only component-to-component connections are supported"
+            )
+        connections.append(Connection(start, c.get("startConnector", ""), end, c.get("endConnector", "")))
+    parameters = _parameter_bindings(system_element, root, where, owner=None)
+    for element in [] if elements is None else elements.findall(_q(SSD_NS, "Component")):
+        parameters.update(_parameter_bindings(element, root, where, owner=element.get("name")))
+    return System(
+        name=system_element.get("name", ""),
+        components=components,
+        connections=connections,
+        default_experiment=_parse_default_experiment(document, where),
+        parameters=parameters,
+        root=root,
+        ssd_path=ssd_path,
+    )
+
+
+def load_system(
+    path: Path | str, extract_dir: Path | None = None, limits: ArchiveLimits = DEFAULT_LIMITS
+) -> System:
+    """Load a system from a ``.ssp`` archive, a directory, or a ``SystemStructure.ssd`` file.
+
+    An archive is extracted (safely) into `extract_dir`, or else into a new temporary
+    directory that the caller owns afterwards (`System.root`; `master.run` cleans up its
+    own). The returned system is parsed, not yet checked against its FMUs: see `check_system`.
+    """
+    path = Path(path)
+    if path.is_dir():
+        ssd = path / SSD_FILE
+        root = path
+    elif path.suffix.lower() == ".ssd":
+        ssd, root = path, path.parent
+    elif path.is_file() and zipfile.is_zipfile(path):
+        root = Path(tempfile.mkdtemp(prefix="nibble-ssp-")) if extract_dir is None else Path(extract_dir)
+        try:
+            safe_extract(path, root, limits)
+        except BaseException:
+            if extract_dir is None:
+                shutil.rmtree(root, ignore_errors=True)
+            raise
+        ssd = root / SSD_FILE
+    else:
+        raise SystemStructureError(f"{path}: neither an SSP archive nor a directory with {SSD_FILE}")
+    if not ssd.is_file():
+        raise SystemStructureError(f"{path}: no {SSD_FILE}")
+    return parse_ssd(ssd, root)
+
+
+# --- validation against the FMUs --------------------------------------------------------------
+
+
+def _connection_problems(system: System) -> list[str]:
+    problems = []
+    names = {c.name for c in system.components}
+    driven: dict[tuple[str, str], str] = {}
+    for connection in system.connections:
+        label = connection.label
+        ends = []
+        for element, connector_name, role in (
+            (connection.start_element, connection.start_connector, "start"),
+            (connection.end_element, connection.end_connector, "end"),
+        ):
+            if element not in names:
+                problems.append(
+                    f"connection {label}: {role} element '{element}' is not a component of the system"
+                )
+                ends.append(None)
+                continue
+            connector = system.component(element).connector(connector_name)
+            if connector is None:
+                problems.append(
+                    f"connection {label}: component '{element}' declares no connector "
+                    f"'{connector_name}' in the SSD"
+                )
+            ends.append(connector)
+        start, end = ends
+        if start is None or end is None:
+            continue
+        if start.kind != "output":
+            problems.append(
+                f"connection {label}: starts at a connector of kind '{start.kind}'; it must be an output"
+            )
+        if end.kind != "input":
+            problems.append(
+                f"connection {label}: ends at a connector of kind '{end.kind}'; it must be an input"
+            )
+        if start.type != end.type:
+            problems.append(f"connection {label}: type mismatch, {start.type} -> {end.type}")
+        if start.unit != end.unit:
+            problems.append(
+                f"connection {label}: unit mismatch, '{start.unit or 'no unit'}' -> "
+                f"'{end.unit or 'no unit'}' (the master does no unit conversion)"
+            )
+        key = (connection.end_element, connection.end_connector)
+        if key in driven:
+            problems.append(f"input {key[0]}.{key[1]} is driven twice: by {driven[key]} and by {label}")
+        driven[key] = label
+    return problems
+
+
+def _fmu_problems(component: Component, fmu: Path, model_description) -> list[str]:
+    problems = []
+    if model_description.coSimulation is None:
+        problems.append(f"component '{component.name}': FMU {fmu.name} has no CoSimulation interface")
+    if model_description.fmiVersion != "2.0":
+        problems.append(
+            f"component '{component.name}': FMU {fmu.name} is FMI {model_description.fmiVersion}; only 2.0"
+        )
+    variables = {v.name: v for v in model_description.modelVariables}
+    for connector in component.connectors:
+        variable = variables.get(connector.name)
+        where = f"component '{component.name}', connector '{connector.name}'"
+        if variable is None:
+            problems.append(f"{where}: FMU {fmu.name} has no variable '{connector.name}'")
+            continue
+        if variable.causality != connector.kind and not (
+            connector.kind == "parameter" and variable.causality in ("parameter", "input")
+        ):
+            problems.append(
+                f"{where}: SSD kind '{connector.kind}' but the FMU's causality is '{variable.causality}'"
+            )
+        if variable.type != connector.type:
+            problems.append(f"{where}: SSD type {connector.type} but the FMU variable is {variable.type}")
+        if connector.unit is not None and variable.unit is not None and connector.unit != variable.unit:
+            problems.append(f"{where}: SSD unit '{connector.unit}' but the FMU declares '{variable.unit}'")
+    return problems
+
+
+def check_system(system: System, limits: ArchiveLimits = DEFAULT_LIMITS) -> dict:
+    """Validate `system` against itself and its FMUs; return {component name: ModelDescription}.
+
+    All problems are collected and raised together as one SystemStructureError, so a user
+    fixing an SSD sees every mistake at once.
+    """
+    from fmpy import read_model_description
+
+    if not system.components:
+        raise SystemStructureError(f"{system.ssd_path}: the system has no components")
+    problems = _connection_problems(system)
+    descriptions = {}
+    for component in system.components:
+        fmu = system.fmu_path(component)
+        if not fmu.is_file():
+            problems.append(f"component '{component.name}': FMU '{component.source}' not found ({fmu})")
+            continue
+        check_fmu_archive(fmu, limits)
+        try:
+            description = read_model_description(str(fmu), validate=False)
+        except Exception as e:
+            problems.append(f"component '{component.name}': cannot read modelDescription of {fmu.name}: {e}")
+            continue
+        descriptions[component.name] = description
+        problems += _fmu_problems(component, fmu, description)
+    if problems:
+        raise SystemStructureError(f"{system.ssd_path}: invalid system:\n  " + "\n  ".join(problems))
+    return descriptions

@@ -1,0 +1,324 @@
+"""Write SSP 1.0 files from plain data: ``SystemStructure.ssd``, ``.ssv`` parameter sets, ``.ssp`` archives.
+
+Uses the dataclasses of `master.ssp` (Component, Connector, Connection, DefaultExperiment,
+ParameterValue), so what `write_ssd` writes, `master.ssp.parse_ssd` reads back. The SSD
+declares every connector unit in ``ssd:Units`` with its SI ``ssc:BaseUnit`` exponents
+(parsed from FMI-style unit strings such as ``N.m/rad``, ``kg.m2``, ``m/s2``), keeps the
+``ssd:``/``ssc:``/``ssv:`` prefixes and ``version="1.0"``, and puts the communication step
+in the `master.ssp.STEP_ANNOTATION_TYPE` annotation of the DefaultExperiment.
+
+Typical use::
+
+    ssd = write_ssd(dir / "SystemStructure.ssd", "F150", components, connections,
+                    DefaultExperiment(0.0, 2.0, 0.004), parameter_set="parameters.ssv")
+    write_ssv(dir / "parameters.ssv", {"tire.imbalance_mass": 0.028, "steering.friction_model": 1})
+    pack_ssp(out / "F150.ssp", ssd, {"resources/Tire.fmu": dist / "Tire.fmu", ...}, [dir / "parameters.ssv"])
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+from .ssp import (
+    NIBBLE_NS,
+    SSC_NS,
+    SSD_NS,
+    SSV_NS,
+    STEP_ANNOTATION_TYPE,
+    Component,
+    Connection,
+    Connector,
+    DefaultExperiment,
+    ParameterValue,
+)
+
+ET.register_namespace("ssd", SSD_NS)
+ET.register_namespace("ssc", SSC_NS)
+ET.register_namespace("ssv", SSV_NS)
+ET.register_namespace("nibble", NIBBLE_NS)
+
+BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+# Symbol -> (SI base-unit exponents, factor).
+UNIT_SYMBOLS: dict[str, tuple[dict[str, int], float]] = {
+    "kg": ({"kg": 1}, 1.0),
+    "g": ({"kg": 1}, 1e-3),
+    "m": ({"m": 1}, 1.0),
+    "mm": ({"m": 1}, 1e-3),
+    "s": ({"s": 1}, 1.0),
+    "A": ({"A": 1}, 1.0),
+    "K": ({"K": 1}, 1.0),
+    "mol": ({"mol": 1}, 1.0),
+    "cd": ({"cd": 1}, 1.0),
+    "rad": ({"rad": 1}, 1.0),
+    "deg": ({"rad": 1}, 3.141592653589793 / 180.0),
+    "ms": ({"s": 1}, 1e-3),
+    "mrad": ({"rad": 1}, 1e-3),
+    "rpm": ({"rad": 1, "s": -1}, 2.0 * 3.141592653589793 / 60.0),
+    "N": ({"kg": 1, "m": 1, "s": -2}, 1.0),
+    "kN": ({"kg": 1, "m": 1, "s": -2}, 1e3),
+    "Pa": ({"kg": 1, "m": -1, "s": -2}, 1.0),
+    "J": ({"kg": 1, "m": 2, "s": -2}, 1.0),
+    "W": ({"kg": 1, "m": 2, "s": -3}, 1.0),
+    "Hz": ({"s": -1}, 1.0),
+    "1": ({}, 1.0),
+}
+
+_TOKEN = re.compile(r"^([A-Za-z]+|1)(-?\d+)?$")
+
+
+def base_unit(unit: str) -> tuple[dict[str, int], float]:
+    """SI base-unit exponents and factor of an FMI-style unit string ('N.m/rad' -> kg m2 s-2 rad-1)."""
+    exponents: dict[str, int] = {}
+    factor = 1.0
+    for index, part in enumerate(unit.split("/")):
+        sign = 1 if index == 0 else -1
+        for token in part.split("."):
+            match = _TOKEN.match(token)
+            if not match or match.group(1) not in UNIT_SYMBOLS:
+                raise ValueError(f"unit '{unit}': cannot interpret '{token}' (known: {sorted(UNIT_SYMBOLS)})")
+            power = sign * int(match.group(2) or 1)
+            symbol_exponents, symbol_factor = UNIT_SYMBOLS[match.group(1)]
+            factor *= symbol_factor**power
+            for base, exponent in symbol_exponents.items():
+                exponents[base] = exponents.get(base, 0) + exponent * power
+    return {b: e for b, e in exponents.items() if e != 0}, factor
+
+
+def _q(ns: str, tag: str) -> str:
+    return f"{{{ns}}}{tag}"
+
+
+def _number(value: float) -> str:
+    return repr(float(value))
+
+
+def _connector_element(parent: ET.Element, connector: Connector) -> None:
+    element = ET.SubElement(parent, _q(SSD_NS, "Connector"), name=connector.name, kind=connector.kind)
+    type_element = ET.SubElement(element, _q(SSC_NS, connector.type))
+    if connector.unit is not None:
+        if connector.type != "Real":
+            raise ValueError(f"connector '{connector.name}': only Real connectors carry a unit")
+        type_element.set("unit", connector.unit)
+
+
+def _units_element(parent: ET.Element, units: Iterable[str]) -> None:
+    units = sorted(set(units))
+    if not units:
+        return
+    units_element = ET.SubElement(parent, _q(SSD_NS, "Units"))
+    for unit in units:
+        exponents, factor = base_unit(unit)
+        unit_element = ET.SubElement(units_element, _q(SSC_NS, "Unit"), name=unit)
+        attributes = {b: str(exponents[b]) for b in BASE_UNITS if b in exponents}
+        if factor != 1.0:
+            attributes["factor"] = _number(factor)
+        ET.SubElement(unit_element, _q(SSC_NS, "BaseUnit"), attributes)
+
+
+def ssd_tree(
+    name: str,
+    components: list[Component],
+    connections: list[Connection],
+    experiment: DefaultExperiment | None = None,
+    parameter_set: str | None = None,
+) -> ET.ElementTree:
+    """Build the SSD tree; `parameter_set` is the SSP-relative path of a ``.ssv`` bound to the system."""
+    root = ET.Element(_q(SSD_NS, "SystemStructureDescription"), version="1.0", name=name)
+    system = ET.SubElement(root, _q(SSD_NS, "System"), name=name)
+    if parameter_set is not None:  # the XSD wants ParameterBindings before Elements
+        bindings = ET.SubElement(system, _q(SSD_NS, "ParameterBindings"))
+        ET.SubElement(
+            bindings,
+            _q(SSD_NS, "ParameterBinding"),
+            type="application/x-ssp-parameter-set",
+            source=parameter_set,
+        )
+    elements = ET.SubElement(system, _q(SSD_NS, "Elements"))
+    for component in components:
+        element = ET.SubElement(
+            elements,
+            _q(SSD_NS, "Component"),
+            name=component.name,
+            type="application/x-fmu-sharedlibrary",
+            source=component.source,
+            implementation="CoSimulation",
+        )
+        if component.connectors:
+            connectors = ET.SubElement(element, _q(SSD_NS, "Connectors"))
+            for connector in component.connectors:
+                _connector_element(connectors, connector)
+    if connections:
+        connections_element = ET.SubElement(system, _q(SSD_NS, "Connections"))
+        for c in connections:
+            ET.SubElement(
+                connections_element,
+                _q(SSD_NS, "Connection"),
+                startElement=c.start_element,
+                startConnector=c.start_connector,
+                endElement=c.end_element,
+                endConnector=c.end_connector,
+            )
+    _units_element(root, (k.unit for c in components for k in c.connectors if k.unit is not None))
+    if experiment is not None:
+        attributes = {"startTime": _number(experiment.start_time)}
+        if experiment.stop_time is not None:
+            attributes["stopTime"] = _number(experiment.stop_time)
+        default = ET.SubElement(root, _q(SSD_NS, "DefaultExperiment"), attributes)
+        if experiment.step_size is not None:
+            annotations = ET.SubElement(default, _q(SSD_NS, "Annotations"))
+            annotation = ET.SubElement(annotations, _q(SSC_NS, "Annotation"), type=STEP_ANNOTATION_TYPE)
+            ET.SubElement(annotation, _q(NIBBLE_NS, "CoSimulation"), stepSize=_number(experiment.step_size))
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def _write_atomically(path: Path, tree: ET.ElementTree) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            tree.write(f, encoding="UTF-8", xml_declaration=True)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_ssd(
+    path: Path,
+    name: str,
+    components: list[Component],
+    connections: list[Connection],
+    experiment: DefaultExperiment | None = None,
+    parameter_set: str | None = None,
+) -> Path:
+    """Write ``SystemStructure.ssd`` (SSP 1.0); see `ssd_tree`."""
+    return _write_atomically(path, ssd_tree(name, components, connections, experiment, parameter_set))
+
+
+def _typed(value: ParameterValue | float | int | bool | str) -> ParameterValue:
+    if isinstance(value, ParameterValue):
+        return value
+    if isinstance(value, bool):
+        return ParameterValue(value, "Boolean")
+    if isinstance(value, int):
+        return ParameterValue(value, "Integer")
+    if isinstance(value, float):
+        return ParameterValue(value, "Real")
+    if isinstance(value, str):
+        return ParameterValue(value, "String")
+    raise TypeError(f"parameter value {value!r} is not a float, int, bool, str or ParameterValue")
+
+
+def ssv_tree(
+    values: Mapping[str, ParameterValue | float | int | bool | str], name: str = "parameters"
+) -> ET.ElementTree:
+    """Build an ``ssv:ParameterSet``; a plain int is written as Integer, bool as Boolean, float as Real."""
+    root = ET.Element(_q(SSV_NS, "ParameterSet"), version="1.0", name=name)
+    parameters = ET.SubElement(root, _q(SSV_NS, "Parameters"))
+    for parameter_name, raw in values.items():
+        value = _typed(raw)
+        parameter = ET.SubElement(parameters, _q(SSV_NS, "Parameter"), name=parameter_name)
+        if value.type == "Real":
+            text = _number(value.value)
+        elif value.type == "Boolean":
+            text = "true" if value.value else "false"
+        else:
+            text = str(value.value)
+        entry = ET.SubElement(parameter, _q(SSV_NS, value.type), value=text)
+        if value.unit is not None and value.type == "Real":
+            entry.set("unit", value.unit)
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def write_ssv(
+    path: Path, values: Mapping[str, ParameterValue | float | int | bool | str], name: str = "parameters"
+) -> Path:
+    """Write a ``.ssv`` parameter set with names ``component.variable``."""
+    return _write_atomically(path, ssv_tree(values, name))
+
+
+def pack_ssp(path: Path, ssd: Path, fmus: Mapping[str, Path], extra_files: Iterable[Path] = ()) -> Path:
+    """Pack an ``.ssp`` archive: the SSD as ``SystemStructure.ssd``, each FMU at its SSP-relative
+    source (e.g. ``"resources/Tire.fmu": dist/Tire.fmu``), extra files (``.ssv``) at the root."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+            zf.write(ssd, "SystemStructure.ssd")
+            for source, fmu in fmus.items():
+                zf.write(fmu, source)
+            for extra in extra_files:
+                zf.write(extra, Path(extra).name)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def connectors_from_fmu(fmu: Path, causalities: Iterable[str] = ("input", "output")) -> list[Connector]:
+    """Connectors for the FMU's variables of the given causalities, typed and with units as declared."""
+    from fmpy import read_model_description
+
+    from .safety import check_fmu_archive
+
+    check_fmu_archive(Path(fmu))
+    wanted = tuple(causalities)
+    return [
+        Connector(name=v.name, kind=v.causality, type=v.type, unit=v.unit if v.type == "Real" else None)
+        for v in read_model_description(str(fmu), validate=False).modelVariables
+        if v.causality in wanted
+    ]
+
+
+def validate_ssd_schema(path: Path) -> None:
+    """Validate an SSD against the SSP 1.0 XSD that FMPy ships (requires lxml, which FMPy needs).
+
+    Raises ValueError with the schema's messages. The document is read with master's safe
+    parser first (no DTD/entities).
+    """
+    from fmpy.ssp.ssd import validate_tree
+    from lxml import etree
+
+    from .safety import parse_xml
+
+    data = Path(path).read_bytes()
+    parse_xml(data, str(path))
+    try:
+        validate_tree(
+            etree.fromstring(data, etree.XMLParser(resolve_entities=False, no_network=True)),
+            "SystemStructureDescription.xsd",
+        )
+    except Exception as e:
+        raise ValueError(str(e)) from e
+
+
+def validate_ssv_schema(path: Path) -> None:
+    """Validate a ``.ssv`` against the SSP 1.0 ParameterValues XSD that FMPy ships."""
+    from fmpy.ssp.ssd import validate_tree
+    from lxml import etree
+
+    from .safety import parse_xml
+
+    data = Path(path).read_bytes()
+    parse_xml(data, str(path))
+    try:
+        validate_tree(
+            etree.fromstring(data, etree.XMLParser(resolve_entities=False, no_network=True)),
+            "SystemStructureParameterValues.xsd",
+        )
+    except Exception as e:
+        raise ValueError(str(e)) from e
