@@ -16,6 +16,7 @@ import math
 from collections.abc import Callable
 
 import numpy as np
+from scipy.linalg.lapack import dgetrf, dgetrs
 
 from .errors import StepFailedError
 
@@ -50,12 +51,10 @@ def _newton(
     max_iter: int,
 ) -> np.ndarray:
     """Solve y = rhs_const + dh f(t, y) by simplified Newton with a factorised matrix."""
-    from scipy.linalg import lu_solve
-
     y = guess.copy()
     for _ in range(max_iter):
         residual = y - rhs_const - dh * f(t, y)
-        delta = lu_solve(lu, residual)
+        delta, _ = dgetrs(*lu, residual)
         y -= delta
         scale = tol * (1.0 + np.abs(y))
         if np.all(np.abs(delta) <= scale):
@@ -67,11 +66,14 @@ def trbdf2_step(
     f: Rhs, jac: Jacobian | None, t: float, x: np.ndarray, h: float, tol: float = 1e-10, max_iter: int = 25
 ) -> np.ndarray:
     """One TR-BDF2 step of size ``h`` from ``(t, x)``."""
-    from scipy.linalg import lu_factor
-
     fx = f(t, x)
     j = finite_difference_jacobian(f, t, x, fx) if jac is None else jac(t, x)
-    lu = lu_factor(np.eye(x.size) - D * h * j)
+    # LAPACK directly: scipy.linalg.lu_factor/lu_solve add input checks that cost more than the
+    # factorisation of these small matrices.
+    lu_matrix, pivots, info = dgetrf(np.eye(x.size) - D * h * j)
+    if info != 0:
+        raise StepFailedError(f"singular Newton matrix at t = {t:.6g} s")
+    lu = (lu_matrix, pivots)
     # Stage 1: trapezoid to t + gamma h.
     x_g = _newton(f, t + GAMMA * h, x + h * fx * GAMMA, x + D * h * fx, D * h, lu, tol, max_iter)
     # Stage 2: BDF2 through x, x_g to t + h.
