@@ -4,7 +4,7 @@ PYTHON ?= python3
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test build lint bench clean
+.PHONY: demo test build lint bench clean system-deps
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,7 +22,13 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-test: build lint
+# libcosim (from libcosimpy) needs Intel TBB at run time; installed from Debian when missing.
+system-deps:
+	@ldconfig -p | grep -q 'libtbb\.so\.12' || { \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq libtbb12 >/dev/null; \
+	  else echo "libtbb12 is missing: run 'sudo apt-get install libtbb12' (needed by libcosim)"; exit 1; fi; }
+
+test: build lint system-deps
 	$(BIN)/python -m pytest
 
 bench: build

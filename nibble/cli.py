@@ -73,6 +73,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_env(args: argparse.Namespace) -> int:
+    from .hostenv import describe
+
+    print(describe(), end="")
+    return 0
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     from .contract import check_fmu
 
@@ -120,6 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("fmu", help="path of the .fmu")
     p.add_argument("--role", required=True, choices=["tire", "suspension", "steering"])
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("env", help="environment a non-Python FMI host needs for these FMUs on this machine")
+    p.set_defaults(func=_cmd_env)
 
     p = sub.add_parser("bench", help="microseconds per doStep of each FMU at a 1 ms step")
     p.add_argument("--out", default=str(RESULTS), help="results folder (default: results/)")

@@ -16,6 +16,18 @@ import numpy as np
 
 from .signals import LBF, harmonic_amplitude
 
+#: What :func:`nibble_summary` reads; record these in every run that is summarised.
+SUMMARY_VARIABLES = (
+    "tire.wheel_angle",
+    "tire.Fx_hub",
+    "tire.Fz_hub",
+    "suspension.F_tierod",
+    "steering.y_rack",
+    "steering.sw_angle",
+    "steering.sw_rate",
+    "steering.sw_acc",
+)
+
 #: SAE nibble rating 6 ("barely acceptable") in SW angular acceleration [deg/s2] (thesis Ch. 7).
 NIBBLE_THRESHOLD_DEG_S2 = 400.0
 

@@ -15,20 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .nvh import NibbleSummary, nibble_summary
+from .nvh import SUMMARY_VARIABLES, NibbleSummary, nibble_summary
 from .results_io import save_figure_atomic, write_text_atomic
 from .signals import MPH
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_SYSTEM = REPO / "dist" / "FrontCorner.ssp"
 #: Recorded besides the connected variables: what the summary and the plots read.
-RECORDED = [
-    "tire.wheel_angle",
-    "steering.sw_angle",
-    "steering.sw_rate",
-    "steering.sw_acc",
-    "suspension.F_tierod",
-]
+RECORDED = list(SUMMARY_VARIABLES)
 
 
 def parse_overrides(pairs: list[str]) -> dict[str, float | int | bool]:

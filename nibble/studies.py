@@ -16,18 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .nvh import NibbleSummary, nibble_summary
+from .nvh import SUMMARY_VARIABLES, NibbleSummary, nibble_summary
 from .signals import MPH
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_SYSTEM = REPO / "dist" / "FrontCorner.ssp"
-RECORDED = [
-    "tire.wheel_angle",
-    "steering.sw_angle",
-    "steering.sw_rate",
-    "steering.sw_acc",
-    "suspension.F_tierod",
-]
+RECORDED = list(SUMMARY_VARIABLES)
 
 # Thesis anchors (DESIGN sec. 7), 28 g at 65/70/75/80 mph.
 THESIS_SPEEDS_MPH = (65.0, 70.0, 75.0, 80.0)
