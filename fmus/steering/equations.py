@@ -1,0 +1,429 @@
+"""Rack-and-pinion steering unit: thesis Ch. 5, eqs. (5.8)-(5.12), parameters of Table 5.1.
+
+Degrees of freedom (all from the static equilibrium of the design configuration):
+
+* ``y_rack``   rack (with tie-rod inner joints) translation along vehicle +Y [m] (thesis ``x``);
+* ``y_housing`` rack-housing translation along +Y on its chassis bushings [m] (thesis ``y``);
+* ``sw_angle`` steering-wheel rotation, CCW seen by the driver [rad] (thesis ``theta_sw``).
+
+The gear mesh is ideal, ``theta_p = y_rack / r_p`` (eq. 5.12), so the pinion inertia adds
+``Ip / r_p**2`` to the rack mass and the mesh force ``F_p`` is eliminated between (5.8) and (5.10).
+
+Sign convention (contract, DESIGN sec. 2). The front-left tie rod joins the steering arm ahead of
+the kingpin (Table 4.1, ``SP_tr`` x = +131 mm), so the rack moving +Y (to the left) steers the
+wheel left (toe > 0), which is what a CCW (left-turn) steering-wheel rotation does. Hence the
+pinion angle is ``theta_p = +y_rack / r_p`` and in the rigid-column limit
+``sw_angle = +y_rack / r_p``: positive rack travel and positive steering-wheel angle go together.
+A force ``F_rack > 0`` pushes the rack (and therefore the steering wheel) in that positive sense.
+
+Equations (``windup = sw_angle - theta_p``, ``T_tb = Ktbar windup + Ctbar d(windup)/dt`` is the
+torsion-bar torque on the pinion, ``v_rel = vy_rack - vy_housing``)::
+
+    (Mr + Ip/r_p^2) a_rack = F_rack - f_rh - Cd v_rel + B windup + T_tb / r_p
+    Mh a_housing           = f_rh + Cd v_rel - B windup - Kh y_housing - Ch vy_housing
+    Isw sw_acc             = -T_tb - Kb2 sw_angle - Cb2 sw_rate - f_rp
+
+Boost sign: the thesis writes ``-B (theta_sw - theta_p)`` on the rack, which would oppose the
+driver; a power-assist force acts with the torsion-bar torque (it is a boost), so it enters here
+as ``+B windup`` on the rack with the reaction on the housing. With Table 5.1's B = 3.67 the boost
+is 0.02 % of the torsion bar's own rack force per radian of windup, ``Ktbar / r_p``, so the choice
+changes no result; it matters only for a user who enters a realistic boost rate. Eq. (5.8) adds
+``B windup`` to forces, so B is in N/rad (Table 5.1 prints "N-m/rad").
+
+Compliant friction (Fig. 5.5, Takegawa): a spring in series with a break-away slider. Its state
+is the spring deflection ``z``; the force is ``K z`` (+ ``Csc dz/dt`` for the column element).
+``f_rh`` acts between rack and housing (Kmesh, break-away ``fr``); ``f_rp`` is the thesis's
+rack-pinion friction, which eq. (5.11) applies to the steering wheel against ground (Kmesh2,
+break-away ``fsc``, structural damping ``Csc``). The slider is the elasto-plastic model of Dupont
+et al. (2002): ``dz/dt = v (1 - alpha(z) |z| / z_ss)`` while ``z v > 0`` and ``dz/dt = v`` while
+unloading, with ``z_ss = F_breakaway / K`` and ``alpha`` rising smoothly (C1) from 0 at
+``|z| = z_ba = friction_breakaway_ratio * z_ss`` to 1 at ``z_ss``. Below ``z_ba`` the element is
+a pure spring (true sticking, no drift); at ``z_ss`` the force is the break-away force and the
+slider slides.
+
+``friction_model``:
+
+* 0 - the thesis's empirical model: the column element never slips and its stiffness is set
+  from the tie-rod force amplitude, ``Kmesh2 = (2 pi f_n)^2 Isw`` (eq. 5.7) with
+  ``f_n = 21.286 exp(-0.0281 TRF)`` Hz, TRF in lbf (eq. 5.6). With a slider at fsc = 0.452 N.m
+  this element would slip at every amplitude of the 5-30 lbf fit (its force amplitude there is
+  > 1 N.m), which would destroy the fitted frequencies; the thesis says the element "behaves as
+  if part of a linear system", so it is kept stuck. The rack-housing element keeps its slider.
+  The amplitude is estimated online from ``F_rack`` by two first-order filters with time
+  constant ``tau = amplitude_time_constant``: the mean ``m' = (F - m)/tau`` and the variance
+  ``s' = ((F - m)^2 - s)/tau``; a sinusoid of amplitude A has variance A^2/2, so
+  ``A = sqrt(2 s)``. tau = 0.5 s: long against the nibble period so the 2f ripple of the
+  variance (relative size 1/(4 pi f tau), 1.8 % at 9 Hz) modulates Kmesh2 by < 2 % (far below the
+  ~30 % needed for parametric resonance at the default damping), short against the seconds over
+  which the excitation changes in a speed sweep. The mean removal keeps a steady rack force
+  (cornering, preload) from being read as vibration.
+* 1 - elasto-plastic stick-slip on both interfaces with fixed sticking stiffnesses ``Kmesh`` and
+  ``Kmesh2``: the effective stiffness falls as the slip fraction of each cycle grows, so the
+  softening of Fig. 5.4 emerges from the break-away forces instead of being imposed. Defaults:
+  Kmesh2 = 790 N.m/rad (chosen here; Table 5.1 gives no sticking value) with Table 5.1's
+  fsc = 0.452 N.m. Eq. 5.6 is followed best with fsc = 0.86 N.m (``study.MODEL1_TUNED``); with
+  0.452 N.m the slider's dissipation saturates near 18 lbf and the resonance collapses above it.
+
+Integration: TR-BDF2 (:func:`..common.integrate.advance`) in fixed substeps of at most
+``max_substep``; the 470 Hz housing mode and the stick-slip switching make the system stiff.
+The Jacobian is analytic (the filter-to-Kmesh2 coupling of model 0 is included).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..common.errors import StepFailedError
+from ..common.integrate import advance
+from ..common.unit import Inputs, UnitModel
+from ..common.variables import Param, Signal, non_negative, positive
+
+LBF = 4.4482216152605  # N per lbf
+
+# State-vector layout.
+I_Y_RACK, I_Y_HOUSING, I_SW, I_V_RACK, I_V_HOUSING, I_W_SW, I_Z_RH, I_Z_RP, I_F_MEAN, I_F_VAR = range(10)
+N_STATES = 10
+
+
+def _alpha(abs_z: float, z_ba: float, z_ss: float) -> tuple[float, float]:
+    """Slip fraction of the elasto-plastic slider and its derivative with respect to |z|."""
+    if abs_z <= z_ba:
+        return 0.0, 0.0
+    width = z_ss - z_ba
+    s = (abs_z - z_ba) / width
+    if s >= 1.0:
+        return 1.0, 0.0
+    return s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s) / width
+
+
+def elasto_plastic_rate(v: float, z: float, z_ba: float, z_ss: float) -> tuple[float, float, float]:
+    """``dz/dt`` of a compliant-friction element and its partial derivatives (d/dv, d/dz).
+
+    ``v`` is the relative velocity across the element, ``z`` the spring deflection. Loading
+    (``z v > 0``) past ``z_ba`` lets the slider slip; unloading is purely elastic.
+    """
+    if z * v <= 0.0:
+        return v, 1.0, 0.0
+    abs_z = abs(z)
+    alpha, dalpha = _alpha(abs_z, z_ba, z_ss)
+    if alpha == 0.0:
+        return v, 1.0, 0.0
+    factor = 1.0 - alpha * abs_z / z_ss
+    sign_z = 1.0 if z > 0.0 else -1.0
+    return v * factor, factor, -v * sign_z * (dalpha * abs_z + alpha) / z_ss
+
+
+class SteeringModel(UnitModel):
+    """Rack, housing and steering wheel with compliant stick-slip friction (thesis Ch. 5)."""
+
+    MODEL_NAME = "Steering"
+    DESCRIPTION = (
+        "Rack-and-pinion steering (Mangun 2006, Ch. 5): rack, housing and steering wheel, torsion bar, "
+        "column bushing, linear boost, compliant stick-slip friction; input tie-rod force on the rack."
+    )
+    PARAMETERS = (
+        Param(
+            "friction_model",
+            0,
+            "1",
+            "0 = thesis empirical compliant friction (Kmesh2 from eq. 5.6/5.7 and the tie-rod force "
+            "amplitude); 1 = elasto-plastic stick-slip friction on both interfaces",
+            choices=(0, 1),
+            kind=int,
+        ),
+        positive("Mr", 5.38, "kg", "mass of rack and tie rods"),
+        positive("Mh", 7.67, "kg", "mass of rack housing"),
+        non_negative("Kh", 6.62e7, "N/m", "stiffness of the bushings mounting the housing to the chassis"),
+        non_negative("Ch", 0.6, "N.s/m", "damping of the housing bushings (Table 5.1 prints N-s/rad)"),
+        positive("Isw", 0.06, "kg.m2", "lumped moment of inertia of steering wheel and column"),
+        positive("Ip", 1e-5, "kg.m2", "moment of inertia of the pinion"),
+        positive("r_p", 7.23e-3, "m", "pinion pitch radius (rack travel per pinion radian)"),
+        non_negative("Kb2", 2.0, "N.m/rad", "torsional stiffness of the steering-column mount bushing"),
+        non_negative("Cb2", 0.64, "N.m.s/rad", "damping of the steering-column bearings", tunable=True),
+        non_negative("Cd", 30.0, "N.s/m", "hydraulic viscous damping between rack and housing", tunable=True),
+        positive("Kmesh", 40671.0, "N/m", "sticking stiffness of the rack-housing compliant friction"),
+        positive(
+            "Kmesh2",
+            790.0,
+            "N.m/rad",
+            "sticking stiffness of the rack-pinion (column) compliant friction, friction_model = 1 only "
+            "(model 0 computes it from eq. 5.6/5.7)",
+        ),
+        non_negative("Ktbar", 108.28, "N.m/rad", "torsional stiffness of torsion bar and intermediate shaft"),
+        non_negative("Ctbar", 0.08, "N.m.s/rad", "structural damping of the torsion bar", tunable=True),
+        non_negative(
+            "Csc",
+            0.2,
+            "N.m.s/rad",
+            "structural damping of the steering column, in parallel with the column friction spring",
+            tunable=True,
+        ),
+        non_negative("B", 3.67, "N/rad", "power-steering assist force per radian of torsion-bar windup"),
+        positive(
+            "fr", 44.48, "N", "break-away (static) friction force between rack and housing", tunable=True
+        ),
+        positive(
+            "fsc", 0.452, "N.m", "break-away friction torque between rack and pinion (column)", tunable=True
+        ),
+        Param(
+            "friction_breakaway_ratio",
+            0.5,
+            "1",
+            "elastic limit of the friction spring as a fraction of its break-away deflection (z_ba/z_ss)",
+            minimum=0.0,
+            maximum=0.99,
+        ),
+        positive(
+            "fn_zero_force", 21.286, "Hz", "eq. 5.6: steering-wheel resonance extrapolated to zero force"
+        ),
+        non_negative(
+            "fn_softening", 0.0281 / LBF, "1/N", "eq. 5.6: exponential softening rate (0.0281 per lbf)"
+        ),
+        positive(
+            "amplitude_time_constant", 0.5, "s", "time constant of the online tie-rod force amplitude filters"
+        ),
+        non_negative(
+            "F_rack_amplitude_start",
+            0.0,
+            "N",
+            "initial value of the tie-rod force amplitude estimate (friction_model = 0)",
+        ),
+        positive("max_substep", 1e-3, "s", "largest internal TR-BDF2 substep", maximum=0.01),
+    )
+    INPUTS = (Signal("F_rack", "N", "force of the tie rod on the rack along +Y"),)
+    STATES = (
+        Signal("y_rack", "m", "rack displacement along +Y"),
+        Signal("y_housing", "m", "housing displacement along +Y"),
+        Signal("sw_angle", "rad", "steering-wheel rotation, CCW seen by the driver"),
+        Signal("vy_rack", "m/s", "rack velocity along +Y"),
+        Signal("vy_housing", "m/s", "housing velocity along +Y"),
+        Signal("sw_rate", "rad/s", "steering-wheel angular velocity"),
+        Signal("z_rack_housing", "m", "spring deflection of the rack-housing compliant friction"),
+        Signal("z_column", "rad", "spring deflection of the rack-pinion (column) compliant friction"),
+        Signal("F_rack_mean", "N", "low-pass mean of F_rack (amplitude estimator)"),
+        Signal("F_rack_variance", "N2", "low-pass variance of F_rack (amplitude estimator)"),
+    )
+    OUTPUTS = (
+        Signal("y_rack", "m", "rack displacement along +Y"),
+        Signal("vy_rack", "m/s", "rack velocity along +Y"),
+        Signal("ay_rack", "m/s2", "rack acceleration along +Y"),
+        Signal("sw_angle", "rad", "steering-wheel rotation, CCW seen by the driver"),
+        Signal("sw_rate", "rad/s", "steering-wheel angular velocity"),
+        Signal("sw_acc", "rad/s2", "steering-wheel angular acceleration (from the equations of motion)"),
+        Signal("y_housing", "m", "housing displacement along +Y"),
+        Signal("vy_housing", "m/s", "housing velocity along +Y"),
+        Signal("pinion_angle", "rad", "pinion rotation y_rack / r_p"),
+        Signal("torsion_bar_windup", "rad", "sw_angle - pinion_angle"),
+        Signal("f_rack_housing", "N", "compliant friction force of the housing on the rack, resisting +Y"),
+        Signal("f_column", "N.m", "compliant friction torque on the steering wheel, resisting CCW"),
+        Signal("z_rack_housing", "m", "spring deflection of the rack-housing compliant friction"),
+        Signal("z_column", "rad", "spring deflection of the column compliant friction"),
+        Signal("F_rack_amplitude", "N", "online estimate of the tie-rod force amplitude"),
+        Signal("Kmesh2_active", "N.m/rad", "column friction stiffness in use (eq. 5.7 for model 0)"),
+    )
+    DEFAULT_STEP = 1e-3
+    DEFAULT_STOP = 2.0
+
+    def check_parameters(self) -> None:
+        """Each parameter's own limits are checked by its declaration; here the derived constants."""
+        p = self.p
+        self.m_rack = p.Mr + p.Ip / p.r_p**2
+        self.z_ss_rh = p.fr / p.Kmesh
+        self.z_ba_rh = p.friction_breakaway_ratio * self.z_ss_rh
+        self.z_ss_rp = p.fsc / p.Kmesh2
+        self.z_ba_rp = p.friction_breakaway_ratio * self.z_ss_rp
+        self.empirical = p.friction_model == 0
+        self.omega_coefficient = (2.0 * math.pi) ** 2 * p.Isw  # Kmesh2 = coefficient * f_n^2
+        self.kmesh2 = p.Kmesh2
+        self._constants = (
+            1.0 / p.r_p, p.Ktbar, p.Ctbar, p.Kmesh, p.Csc, p.B, p.Cd, p.Kh, p.Ch, p.Kb2, p.Cb2,
+            self.m_rack, p.Mh, p.Isw, p.amplitude_time_constant,
+        )  # fmt: skip
+        self.fn_zero_force = p.fn_zero_force
+        self.fn_softening = p.fn_softening
+        self._jacobian_constant = self._constant_jacobian()
+        self._dw_dw = (-p.Ctbar - p.Cb2) / p.Isw
+
+    # --- amplitude estimator and column stiffness -------------------------------------------
+
+    def _column_stiffness(self, f_var: float) -> tuple[float, float]:
+        """Kmesh2 in use [N.m/rad] and its derivative with respect to the variance state."""
+        if not self.empirical:
+            return self.kmesh2, 0.0
+        amplitude = math.sqrt(2.0 * f_var) if f_var > 0.0 else 0.0
+        fn = self.fn_zero_force * math.exp(-self.fn_softening * amplitude)
+        k = self.omega_coefficient * fn * fn
+        # dK/dvar = dK/dA * dA/dvar = (-2 softening K) (1/A); floored near A = 0 where sqrt is singular.
+        return k, -2.0 * self.fn_softening * k / max(amplitude, 1.0)
+
+    def force_amplitude(self, x: np.ndarray) -> float:
+        """Tie-rod force amplitude [N] estimated by the filters (sqrt(2 variance))."""
+        v = float(x[I_F_VAR])
+        return math.sqrt(2.0 * v) if v > 0.0 else 0.0
+
+    # --- equations -------------------------------------------------------------------------
+
+    def _rates(self, xs: list[float], force: float) -> tuple[list[float], tuple]:
+        """State derivatives and the intermediate quantities the Jacobian and outputs need.
+
+        Plain float arithmetic on constants unpacked once (this runs in every Newton iteration).
+        """
+        (inv_rp, ktbar, ctbar, kmesh, csc, b, cd, kh, ch, kb2, cb2, m_rack, mh, isw, tau) = self._constants
+        y_r, y_h, th, v_r, v_h, w, z_rh, z_rp, f_mean, f_var = xs
+        windup = th - y_r * inv_rp
+        torque_tb = ktbar * windup + ctbar * (w - v_r * inv_rp)
+        v_rel = v_r - v_h
+        dz_rh, dzrh_dv, dzrh_dz = elasto_plastic_rate(v_rel, z_rh, self.z_ba_rh, self.z_ss_rh)
+        f_rh = kmesh * z_rh
+        if self.empirical:
+            k_col, dk_dvar = self._column_stiffness(f_var)
+            dz_rp, dzrp_dw, dzrp_dz = w, 1.0, 0.0
+        else:
+            k_col, dk_dvar = self.kmesh2, 0.0
+            dz_rp, dzrp_dw, dzrp_dz = elasto_plastic_rate(w, z_rp, self.z_ba_rp, self.z_ss_rp)
+        f_rp = k_col * z_rp + csc * dz_rp
+        boost = b * windup
+        a_r = (force - f_rh - cd * v_rel + boost + torque_tb * inv_rp) / m_rack
+        a_h = (f_rh + cd * v_rel - boost - kh * y_h - ch * v_h) / mh
+        a_w = (-torque_tb - kb2 * th - cb2 * w - f_rp) / isw
+        deviation = force - f_mean
+        rates = [
+            v_r,
+            v_h,
+            w,
+            a_r,
+            a_h,
+            a_w,
+            dz_rh,
+            dz_rp,
+            deviation / tau,
+            (deviation * deviation - f_var) / tau,
+        ]
+        aux = (dzrh_dv, dzrh_dz, dzrp_dw, dzrp_dz, k_col, dk_dvar, z_rp, deviation, f_rh, f_rp)
+        return rates, aux
+
+    def derivatives(self, t: float, x: np.ndarray, u: Inputs) -> np.ndarray:
+        rates, _ = self._rates(x.tolist(), float(u["F_rack"]))
+        return np.array(rates)
+
+    def _constant_jacobian(self) -> np.ndarray:
+        """The entries of d(dx/dt)/dx that do not depend on the state (built once)."""
+        p = self.p
+        inv_rp = 1.0 / p.r_p
+        mr, mh, isw = self.m_rack, p.Mh, p.Isw
+        j = np.zeros((N_STATES, N_STATES))
+        j[I_Y_RACK, I_V_RACK] = 1.0
+        j[I_Y_HOUSING, I_V_HOUSING] = 1.0
+        j[I_SW, I_W_SW] = 1.0
+        # Rack: windup (torsion bar and boost), windup rate, Cd and the friction spring.
+        kw = p.Ktbar * inv_rp + p.B  # rack force per radian of windup
+        cw = p.Ctbar * inv_rp
+        j[I_V_RACK, I_Y_RACK] = -kw * inv_rp / mr
+        j[I_V_RACK, I_SW] = kw / mr
+        j[I_V_RACK, I_V_RACK] = (-p.Cd - cw * inv_rp) / mr
+        j[I_V_RACK, I_V_HOUSING] = p.Cd / mr
+        j[I_V_RACK, I_W_SW] = cw / mr
+        j[I_V_RACK, I_Z_RH] = -p.Kmesh / mr
+        # Housing.
+        j[I_V_HOUSING, I_Y_RACK] = p.B * inv_rp / mh
+        j[I_V_HOUSING, I_Y_HOUSING] = -p.Kh / mh
+        j[I_V_HOUSING, I_SW] = -p.B / mh
+        j[I_V_HOUSING, I_V_RACK] = p.Cd / mh
+        j[I_V_HOUSING, I_V_HOUSING] = (-p.Cd - p.Ch) / mh
+        j[I_V_HOUSING, I_Z_RH] = p.Kmesh / mh
+        # Steering wheel (the friction terms are added per state).
+        j[I_W_SW, I_Y_RACK] = p.Ktbar * inv_rp / isw
+        j[I_W_SW, I_SW] = (-p.Ktbar - p.Kb2) / isw
+        j[I_W_SW, I_V_RACK] = p.Ctbar * inv_rp / isw
+        j[I_F_MEAN, I_F_MEAN] = -1.0 / p.amplitude_time_constant
+        j[I_F_VAR, I_F_VAR] = -1.0 / p.amplitude_time_constant
+        return j
+
+    def jacobian(self, t: float, x: np.ndarray, u: Inputs) -> np.ndarray:
+        """Analytic d(dx/dt)/dx: the constant part plus the friction and estimator terms."""
+        _, aux = self._rates(x.tolist(), float(u["F_rack"]))
+        return self._jacobian_from(aux)
+
+    def _jacobian_from(self, aux: tuple) -> np.ndarray:
+        dzrh_dv, dzrh_dz, dzrp_dw, dzrp_dz, k_col, dk_dvar, z_rp, deviation, _, _ = aux
+        csc, isw, tau = self.p.Csc, self.p.Isw, self.p.amplitude_time_constant
+        j = self._jacobian_constant.copy()
+        # Steering wheel: f_rp = k_col z_rp + Csc dz_rp/dt, k_col depending on the variance (model 0).
+        j[I_W_SW, I_W_SW] = self._dw_dw - csc * dzrp_dw / isw
+        j[I_W_SW, I_Z_RP] = (-k_col - csc * dzrp_dz) / isw
+        j[I_W_SW, I_F_VAR] = -dk_dvar * z_rp / isw
+        # Friction deflections.
+        j[I_Z_RH, I_V_RACK] = dzrh_dv
+        j[I_Z_RH, I_V_HOUSING] = -dzrh_dv
+        j[I_Z_RH, I_Z_RH] = dzrh_dz
+        j[I_Z_RP, I_W_SW] = dzrp_dw
+        j[I_Z_RP, I_Z_RP] = dzrp_dz
+        j[I_F_VAR, I_F_MEAN] = -2.0 * deviation / tau
+        return j
+
+    # --- UnitModel interface -----------------------------------------------------------------
+
+    def initial_state(self, t0: float, u: Inputs) -> np.ndarray:
+        """At rest in the design position; the amplitude estimate starts at F_rack_amplitude_start.
+
+        The mean filter starts at the initial force so a constant force is not read as vibration.
+        """
+        x = np.zeros(N_STATES)
+        x[I_F_MEAN] = float(u["F_rack"])
+        x[I_F_VAR] = 0.5 * self.p.F_rack_amplitude_start**2
+        return x
+
+    def outputs(self, t: float, x: np.ndarray, u: Inputs) -> dict[str, float]:
+        p = self.p
+        xs = x.tolist()
+        rates, aux = self._rates(xs, float(u["F_rack"]))
+        pinion = xs[I_Y_RACK] / p.r_p
+        return {
+            "y_rack": xs[I_Y_RACK],
+            "vy_rack": xs[I_V_RACK],
+            "ay_rack": rates[I_V_RACK],
+            "sw_angle": xs[I_SW],
+            "sw_rate": xs[I_W_SW],
+            "sw_acc": rates[I_W_SW],
+            "y_housing": xs[I_Y_HOUSING],
+            "vy_housing": xs[I_V_HOUSING],
+            "pinion_angle": pinion,
+            "torsion_bar_windup": xs[I_SW] - pinion,
+            "f_rack_housing": aux[8],
+            "f_column": aux[9],
+            "z_rack_housing": xs[I_Z_RH],
+            "z_column": xs[I_Z_RP],
+            "F_rack_amplitude": self.force_amplitude(x),
+            "Kmesh2_active": aux[4],
+        }
+
+    def step(self, t: float, x: np.ndarray, u: Inputs, dt: float) -> np.ndarray:
+        """Advance over ``dt`` in equal TR-BDF2 substeps no longer than ``max_substep``.
+
+        A substep whose simplified Newton fails (a stick-to-slip switch inside it) is redone in 8
+        shorter ones. The substeps depend only on ``max_substep`` and ``dt``: steps that are
+        multiples of ``max_substep`` share one grid, and a shorter step only refines it, so the
+        result changes by the integrator's own error (~0.1 % at the 1 ms default).
+        """
+        force = float(u["F_rack"])
+
+        def rhs(_t: float, y: np.ndarray) -> np.ndarray:
+            return np.array(self._rates(y.tolist(), force)[0])
+
+        def jac(_t: float, y: np.ndarray) -> np.ndarray:
+            return self._jacobian_from(self._rates(y.tolist(), force)[1])
+
+        state = np.asarray(x, dtype=float)
+        if dt <= 0.0:
+            return state.copy()
+        n = max(1, math.ceil(dt / self.p.max_substep - 1e-9))
+        h = dt / n
+        for i in range(n):
+            t_i = t + i * h
+            try:
+                state = advance(rhs, jac, t_i, state, h, h)
+            except StepFailedError:
+                state = advance(rhs, jac, t_i, state, h, h / 8.0)
+        return state
