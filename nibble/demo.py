@@ -21,6 +21,16 @@ def run_default_case(out_dir: Path) -> int:
     parser = argparse.ArgumentParser()
     add_arguments(parser)
     args = parser.parse_args(
-        ["--speed-mph", "75", "--imbalance-g", "28", "--duration", "5", "--plot", "--out", str(out_dir / "run.csv")]
+        [
+            "--speed-mph",
+            "75",
+            "--imbalance-g",
+            "28",
+            "--duration",
+            "5",
+            "--plot",
+            "--out",
+            str(out_dir / "run.csv"),
+        ]
     )
     return run_command(args)
