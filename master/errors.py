@@ -40,7 +40,13 @@ class FMUError(SimulationError):
     """
 
     def __init__(
-        self, component: str, function: str, status: int, log: list[str], time: float | None
+        self,
+        component: str,
+        function: str,
+        status: int,
+        log: list[str],
+        time: float | None,
+        step_size: float | None = None,
     ) -> None:
         labels = ["ok", "warning", "discard", "error", "fatal", "pending"]
         label = labels[status] if 0 <= status < len(labels) else f"illegal status {status}"
@@ -51,7 +57,15 @@ class FMUError(SimulationError):
             message += "\nFMU log:\n  " + "\n  ".join(log)
         else:
             message += " (the FMU logged nothing)"
+        if function == "fmi2DoStep" and status == 2 and step_size is not None:
+            # A unit that cannot complete a step (Newton failure, non-finite state) under
+            # co-simulation is most often fed by a coupling that went unstable at this step.
+            message += (
+                f"\nA refused step usually means the coupling is unstable at the communication step"
+                f" {step_size:g} s: try a smaller step (e.g. {step_size / 4:g} s)."
+            )
         super().__init__(message)
+        self.step_size = step_size
         self.component = component
         self.function = function
         self.status = status

@@ -208,7 +208,7 @@ class Execution:
         if self._own_work_dir:
             shutil.rmtree(self.work_dir, ignore_errors=True)
 
-    def _call(self, instance: Instance, function: str, call, *args):
+    def _call(self, instance: Instance, function: str, call, *args, step_size: float | None = None):
         try:
             return call(*args)
         except FMICallException as e:
@@ -216,7 +216,7 @@ class Execution:
                 instance.failed = True
             if e.status >= 4:
                 instance.fatal = True
-            raise FMUError(instance.name, function, e.status, list(instance.log), self.time) from e
+            raise FMUError(instance.name, function, e.status, list(instance.log), self.time, step_size) from e
 
     # --- variables ----------------------------------------------------------------------------
 
@@ -311,7 +311,9 @@ class Execution:
 
     def do_step(self, instance: Instance, time: float, step: float, rollback_possible: bool = False) -> None:
         self.time = time
-        self._call(instance, "fmi2DoStep", instance.fmu.doStep, time, step, not rollback_possible)
+        self._call(
+            instance, "fmi2DoStep", instance.fmu.doStep, time, step, not rollback_possible, step_size=step
+        )
 
     def get_state(self, instance: Instance):
         return self._call(instance, "fmi2GetFMUstate", instance.fmu.getFMUstate)

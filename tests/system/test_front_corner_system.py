@@ -1,0 +1,150 @@
+"""The F-150 front corner end to end: SSP, master, CLI, against the monolithic reference."""
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from master.errors import SimulationError, SystemStructureError
+from master.monolithic import monolithic_from_system
+from master.observers import read_csv
+from master.simulation import run
+from master.ssp import load_system
+from master.ssp_writer import validate_ssd_schema, validate_ssv_schema
+from nibble.system import REPO, SSP_DIR, write_front_corner
+
+SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+
+
+@pytest.fixture(scope="module")
+def front_corner(fmu_path, tmp_path_factory):
+    """A directory SSP: the checked-in SSD and SSV beside freshly built FMUs."""
+    root = tmp_path_factory.mktemp("front_corner")
+    shutil.copy(SSP_DIR / "SystemStructure.ssd", root)
+    shutil.copy(SSP_DIR / "F150.ssv", root)
+    (root / "resources").mkdir()
+    for model in ("Tire", "Suspension", "Steering"):
+        shutil.copy(fmu_path(model), root / "resources" / f"{model}.fmu")
+    return root
+
+
+def test_checked_in_system_is_what_the_units_declare(tmp_path):
+    write_front_corner(tmp_path)
+    for name in ("SystemStructure.ssd", "F150.ssv"):
+        assert (tmp_path / name).read_text() == (SSP_DIR / name).read_text(), (
+            "regenerate ssp/ with `nibble ssp`"
+        )
+
+
+def test_system_files_are_valid_ssp_1_0():
+    validate_ssd_schema(SSP_DIR / "SystemStructure.ssd")
+    validate_ssv_schema(SSP_DIR / "F150.ssv")
+
+
+def test_zero_imbalance_keeps_the_steering_wheel_at_rest(front_corner):
+    result = run(
+        front_corner,
+        stop_time=1.0,
+        step=1e-3,
+        parameters={"tire.imbalance_mass": 0.0},
+        record=["steering.sw_acc", "suspension.F_tierod"],
+    )
+    assert np.max(np.abs(np.degrees(result["steering.sw_acc"]))) < 1.0
+    assert np.max(np.abs(result["suspension.F_tierod"])) < 0.5
+
+
+def test_a_too_large_step_stops_with_advice_and_keeps_the_partial_csv(front_corner, tmp_path):
+    out = tmp_path / "run.csv"
+    with pytest.raises(SimulationError, match="try a smaller step") as error:
+        run(front_corner, stop_time=2.0, step=0.04, parameters={"tire.imbalance_mass": 0.028}, out_csv=out)
+    partial = error.value.partial_result
+    assert partial.status == "incomplete" and 0 < partial.steps < 50
+    assert out.read_text().startswith("# status: incomplete")
+    content = read_csv(out)
+    assert len(content.time) == partial.steps + 1
+
+
+def test_a_connector_naming_no_fmu_variable_fails_before_simulating(front_corner, tmp_path):
+    broken = tmp_path / "broken"
+    shutil.copytree(front_corner, broken)
+    ssd = broken / "SystemStructure.ssd"
+    tree = ET.parse(ssd)
+    connector = next(
+        c
+        for c in tree.iter(f"{{{SSD_NS}}}Connector")
+        if c.get("name") == "F_rack" and c.get("kind") == "input"
+    )
+    connector.set("name", "F_rack_typo")
+    for c in tree.iter(f"{{{SSD_NS}}}Connection"):
+        if c.get("endConnector") == "F_rack":
+            c.set("endConnector", "F_rack_typo")
+    tree.write(ssd, xml_declaration=True, encoding="UTF-8")
+    out = tmp_path / "never.csv"
+    with pytest.raises(SystemStructureError, match="F_rack_typo"):
+        run(broken, stop_time=0.01, step=1e-3, out_csv=out)
+    assert not out.exists()
+
+
+def test_cosimulation_converges_to_the_monolithic_reference(front_corner):
+    system = load_system(front_corner)
+    parameters = {"tire.imbalance_mass": 0.028}
+    reference = monolithic_from_system(system, parameters).simulate(0.3, 5e-4)
+    target = reference.columns["steering.sw_angle"]
+    errors = []
+    for step in (1e-3, 5e-4):
+        result = run(system, stop_time=0.3, step=step, parameters=parameters, record=["steering.sw_angle"])
+        ours = np.interp(reference.time, result.time, result["steering.sw_angle"])
+        errors.append(np.sqrt(np.mean((ours - target) ** 2) / np.mean(target**2)))
+    # Inputs held over a step make the coupling first order: the error halves with the step.
+    assert errors[1] < 0.05
+    assert 1.6 < errors[0] / errors[1] < 2.5, errors
+
+
+def test_nibble_run_cli_writes_series_and_summary(front_corner, tmp_path):
+    out = tmp_path / "case.csv"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "nibble.cli",
+            "run",
+            "--system",
+            str(front_corner),
+            "--duration",
+            "0.4",
+            "--speed-mph",
+            "70",
+            "--imbalance-g",
+            "30",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=REPO,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "wheel-order frequency" in done.stdout and "deg/s2" in done.stdout
+    summary = json.loads(out.with_suffix(".summary.json").read_text())
+    speed = 70 * 0.44704
+    assert summary["wheel_order_hz"] == pytest.approx(speed / (2 * math.pi * 0.38195), rel=1e-3)
+    assert read_csv(out).time[-1] == pytest.approx(0.4)
+
+
+def test_nibble_run_cli_refuses_a_negative_speed_naming_it(tmp_path):
+    done = subprocess.run(
+        [sys.executable, "-m", "nibble.cli", "run", "--speed-mph", "-5", "--out", str(tmp_path / "x.csv")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=REPO,
+    )
+    assert done.returncode == 2
+    assert "--speed-mph" in done.stderr and ">= 0" in done.stderr
+    assert not (tmp_path / "x.csv").exists()
