@@ -18,7 +18,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
     dist = Path(args.dist)
     built = build_all(dist)
-    if (SSP_DIR / "SystemStructure.ssd").exists() and len(built) == 3:
+    if (SSP_DIR / "SystemStructure.ssd").exists():
         built.append(pack_front_corner(dist))
     for path in built:
         print(f"built {path.relative_to(REPO) if path.is_relative_to(REPO) else path}")

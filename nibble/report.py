@@ -123,15 +123,11 @@ def speed_figure(speeds, ours, measured, thesis, ylabel: str, title: str, path: 
 def convergence_figure(reference: NibbleSummary, rows: list[dict], path: Path) -> None:
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4))
-    for algorithm in dict.fromkeys(r["algorithm"] for r in rows):
-        ok = [r for r in rows if r["algorithm"] == algorithm and r["status"] == "ok"]
+    for scheme in dict.fromkeys((r["algorithm"], r["extrapolation"]) for r in rows):
+        ok = [r for r in rows if (r["algorithm"], r["extrapolation"]) == scheme and r["status"] == "ok"]
         if ok:
-            ax.loglog(
-                [r["step_s"] * 1e3 for r in ok],
-                [max(r["sw_acc_error"], 1e-6) * 100 for r in ok],
-                "o-",
-                label=algorithm,
-            )
+            errors = [max(r["sw_acc_error"], 1e-6) * 100 for r in ok]
+            ax.loglog([r["step_s"] * 1e3 for r in ok], errors, "o-", label=" + ".join(scheme))
     ax.axhline(1.0, color="k", lw=0.8, ls="--", label="1 %")
     ax.set_xlabel("communication step [ms]")
     ax.set_ylabel("first-order SW acc. error vs monolithic [%]")
@@ -195,6 +191,9 @@ def build_report(out: Path = RESULTS, duration: float = 5.0, quick: bool = False
         "28 g: tie-rod force vs speed (Figs. 7.5-7.6)",
         out / "fig7_5_tie_rod_vs_speed.png",
     )
+    friction_1 = studies.speed_sweep(
+        system, speeds, dataclasses.replace(base, extra=(("steering.friction_model", 1),))
+    )
     rows = [
         f"| {v:.0f} | {a:.0f} | {m:.0f} | {t:.0f} | {f:.1f} | {fm:.0f} | {ft:.0f} |"
         for v, a, m, t, f, fm, ft in zip(
@@ -218,6 +217,13 @@ def build_report(out: Path = RESULTS, duration: float = 5.0, quick: bool = False
         " | tie rod nibble [lbf] | measured | thesis model |",
         "|---|---|---|---|---|---|---|",
         *rows,
+        "",
+        "With the stick-slip compliant friction (`steering.friction_model = 1`, Table 5.1 break-away forces)"
+        " instead of the thesis's empirical one:",
+        "",
+        studies.amplitude_table(
+            {f"{v:.0f} mph, friction model 1": s for v, s in zip(speeds, friction_1, strict=True)}
+        ),
         "",
         "![SW acceleration vs speed](fig7_1_sw_acc_vs_speed.png)",
         "![tie-rod force vs speed](fig7_5_tie_rod_vs_speed.png)",
@@ -259,7 +265,7 @@ def build_report(out: Path = RESULTS, duration: float = 5.0, quick: bool = False
     ]
 
     # 4. Where 400 deg/s2 is crossed, 28 g.
-    grid = list(np.arange(55.0, 90.01, 5.0 if quick else 2.5))
+    grid = [float(v) for v in np.arange(40.0, 90.01, 5.0 if quick else 2.5)]
     grid_summaries = studies.speed_sweep(system, grid, base)
     grid_sw = [s.sw_acc_deg_s2 for s in grid_summaries]
     crossing = studies.threshold_crossing(grid, grid_sw, NIBBLE_THRESHOLD_DEG_S2)
@@ -271,13 +277,20 @@ def build_report(out: Path = RESULTS, duration: float = 5.0, quick: bool = False
             "tie_rod_force_lbf": [s.tie_rod_force_lbf for s in grid_summaries],
         },
     )
+    if crossing is not None:
+        verdict = f"first rises through {NIBBLE_THRESHOLD_DEG_S2:.0f} deg/s2 at **{crossing:.1f} mph**"
+    elif grid_sw[0] >= NIBBLE_THRESHOLD_DEG_S2:
+        verdict = (
+            f"is above {NIBBLE_THRESHOLD_DEG_S2:.0f} deg/s2 already at {grid[0]:.0f} mph (lowest speed swept)"
+        )
+    else:
+        verdict = f"stays below {NIBBLE_THRESHOLD_DEG_S2:.0f} deg/s2 over the whole sweep"
     sections += [
         "## 4. Nibble threshold, 28 g",
         "",
-        f"SW acceleration first crosses {NIBBLE_THRESHOLD_DEG_S2:.0f} deg/s2 at "
-        + (f"**{crossing:.1f} mph**" if crossing is not None else "no speed of the sweep")
-        + f" (sweep {grid[0]:.0f}-{grid[-1]:.0f} mph, `speed_sweep_28g.csv`)."
-        " Measured (Fig. 7.1): between 65 and 70 mph.",
+        f"SW acceleration {verdict} (sweep {grid[0]:.0f}-{grid[-1]:.0f} mph, `speed_sweep_28g.csv`;"
+        f" peak {max(grid_sw):.0f} deg/s2 at {grid[int(np.argmax(grid_sw))]:.1f} mph)."
+        " Measured (Fig. 7.1): crossed between 65 and 70 mph.",
         "",
     ]
 
@@ -290,18 +303,19 @@ def build_report(out: Path = RESULTS, duration: float = 5.0, quick: bool = False
         out / "convergence.json", json.dumps({"reference": reference.as_dict(), "runs": conv}, indent=2)
     )
     table = [
-        "| algorithm | step [ms] | SW acc. [deg/s2] | error | tie rod [lbf] | error |",
-        "|---|---|---|---|---|---|",
+        "| algorithm | extrapolation | step [ms] | SW acc. [deg/s2] | error"
+        " | tie rod [lbf] | error | wall [s] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in conv:
+        scheme = f"| {r['algorithm']} | {r['extrapolation']} | {r['step_s'] * 1e3:g}"
         if r["status"] == "ok":
             table.append(
-                f"| {r['algorithm']} | {r['step_s'] * 1e3:g} | {r['sw_acc_deg_s2']:.1f}"
-                f" | {r['sw_acc_error'] * 100:.2f} % | {r['tie_rod_force_lbf']:.2f}"
-                f" | {r['tie_rod_error'] * 100:.2f} % |"
+                f"{scheme} | {r['sw_acc_deg_s2']:.1f} | {r['sw_acc_error'] * 100:.2f} %"
+                f" | {r['tie_rod_force_lbf']:.2f} | {r['tie_rod_error'] * 100:.2f} % | {r['wall_s']:.1f} |"
             )
         else:
-            table.append(f"| {r['algorithm']} | {r['step_s'] * 1e3:g} | diverged | - | - | - |")
+            table.append(f"{scheme} | diverged | - | - | - | {r['wall_s']:.1f} |")
     sections += [
         "## 5. Communication step: convergence to the monolithic reference, 28 g at 75 mph",
         "",
@@ -311,6 +325,29 @@ def build_report(out: Path = RESULTS, duration: float = 5.0, quick: bool = False
         *table,
         "",
         "![convergence](convergence.png)",
+        "",
+    ]
+
+    ratios = [a / m for a, m in zip(sw, studies.MEASURED_SW_ACC, strict=True)]
+    sections += [
+        "## 6. Reading the differences",
+        "",
+        f"- The model over-predicts the measured first-order SW acceleration by {min(ratios):.1f}x to"
+        f" {max(ratios):.1f}x at 65-80 mph; the thesis's own model over-predicted by 1.4x-2.7x. No"
+        " parameter was tuned to close the gap.",
+        "- Tie-rod force is amplified by the suspension's toe mode: the wheel assembly's 1.2 kg m2 about"
+        " the kingpin on the tie-rod stiffness gives a lightly damped mode near 14.8 Hz"
+        " (`results/suspension/summary.md`), inside the nibble band. The thesis's suspension (Appendix C)"
+        " carried no wheel-assembly inertia, which puts that mode near 53 Hz; its tie-rod force came out"
+        " at about half the measured one, ours at about the measured level or above.",
+        "- With the empirical friction (model 0) the column element is a lossless spring whose stiffness"
+        " follows the tie-rod force amplitude (eq. 5.6), so the steering-wheel mode is damped only by the"
+        " column bushing, torsion bar and structural dampers: a high resonant gain. Its softening with"
+        " force moves the resonance to lower speed as the tie-rod force grows, which is why the peak sits"
+        " below 75 mph here. The stick-slip model (model 1) dissipates at the break-away forces and"
+        " lowers the response (section 2).",
+        "- The hub forces agree with the thesis (section 1): the tire unit's imbalance response is"
+        " m R Omega^2 shaped by the sidewall and contact-patch dynamics.",
         "",
     ]
 

@@ -80,7 +80,7 @@ def run_cosimulation(args: argparse.Namespace, parameters: Mapping[str, float | 
             stop_time=args.duration,
             step=args.step,
             algorithm=args.algorithm,
-            extrapolation=args.extrapolation,
+            extrapolation=args.extrapolation or ("linear" if args.algorithm == "iterative" else "constant"),
             parameters=parameters,
             record=RECORDED,
             out_csv=args.out,
@@ -154,7 +154,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=5.0, help="simulated time [s] (default 5)")
     p.add_argument("--step", type=float, default=None, help="communication step [s] (default: SSD)")
     p.add_argument("--algorithm", default="gauss-seidel", choices=["gauss-seidel", "jacobi", "iterative"])
-    p.add_argument("--extrapolation", default="constant", choices=["constant", "linear", "quadratic"])
+    p.add_argument(
+        "--extrapolation",
+        default=None,
+        choices=["constant", "linear", "quadratic"],
+        help="input extrapolation (default: linear for iterative, whose constant hold is the end value"
+        " of the step; constant otherwise)",
+    )
     p.add_argument("--set", action="append", metavar="COMPONENT.VARIABLE=VALUE", help="override a parameter")
     p.add_argument(
         "--monolithic", action="store_true", help="the monolithic reference instead of co-simulation"

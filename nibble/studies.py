@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,6 +41,7 @@ class Case:
     duration: float = 4.0
     step: float | None = None
     algorithm: str = "gauss-seidel"
+    extrapolation: str = "constant"
     extra: tuple[tuple[str, float | int | bool], ...] = ()
 
     def parameters(self) -> dict[str, float | int | bool]:
@@ -79,6 +81,7 @@ def run_case(system, case: Case, record: Sequence[str] = RECORDED, out_csv: Path
         stop_time=case.duration,
         step=case.step,
         algorithm=case.algorithm,
+        extrapolation=case.extrapolation,
         parameters=case.parameters(),
         record=list(record),
         out_csv=out_csv,
@@ -100,7 +103,11 @@ def speed_sweep(system, speeds_mph: Sequence[float], case: Case) -> list[NibbleS
 
 
 def threshold_crossing(speeds: Sequence[float], values: Sequence[float], threshold: float) -> float | None:
-    """First speed where ``values`` rises through ``threshold`` (linear interpolation)."""
+    """First speed where ``values`` rises through ``threshold`` (linear interpolation).
+
+    None when the values never rise through it; the caller tells "always above" from "always
+    below" by the first value.
+    """
     for i in range(len(speeds) - 1):
         a0, a1 = values[i], values[i + 1]
         if a0 < threshold <= a1:
@@ -108,25 +115,37 @@ def threshold_crossing(speeds: Sequence[float], values: Sequence[float], thresho
     return None
 
 
+#: Coupling schemes of the convergence study: (algorithm, input extrapolation).
+SCHEMES = (
+    ("gauss-seidel", "constant"),
+    ("gauss-seidel", "linear"),
+    ("jacobi", "constant"),
+    ("iterative", "constant"),
+    ("iterative", "linear"),
+)
+
+
 def convergence_study(
     system,
     case: Case,
     steps: Sequence[float] = (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4),
-    algorithms: Sequence[str] = ("gauss-seidel", "jacobi", "iterative"),
+    schemes: Sequence[tuple[str, str]] = SCHEMES,
     reference: NibbleSummary | None = None,
 ) -> tuple[NibbleSummary, list[dict[str, object]]]:
-    """First-order SW acceleration and tie-rod force per algorithm and step vs the monolithic reference."""
+    """First-order SW acceleration and tie-rod force per scheme and step vs the monolithic reference."""
     from master.errors import SimulationError
 
     if reference is None:
         monolithic = run_monolithic_case(system, case, output_step=min(steps))
         reference = nibble_summary(monolithic.time, monolithic.columns)
     rows: list[dict[str, object]] = []
-    for algorithm in algorithms:
+    for algorithm, extrapolation in schemes:
         for h in steps:
-            row: dict[str, object] = {"algorithm": algorithm, "step_s": h}
+            row: dict[str, object] = {"algorithm": algorithm, "extrapolation": extrapolation, "step_s": h}
+            started = time.perf_counter()
             try:
-                s = summarize(run_case(system, dataclasses.replace(case, step=h, algorithm=algorithm)))
+                variant = dataclasses.replace(case, step=h, algorithm=algorithm, extrapolation=extrapolation)
+                s = summarize(run_case(system, variant))
             except SimulationError as error:
                 row.update(status="diverged", message=str(error).splitlines()[0])
             else:
@@ -138,6 +157,7 @@ def convergence_study(
                     tie_rod_error=abs(s.tie_rod_force_lbf - reference.tie_rod_force_lbf)
                     / reference.tie_rod_force_lbf,
                 )
+            row["wall_s"] = time.perf_counter() - started
             rows.append(row)
     return reference, rows
 

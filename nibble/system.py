@@ -30,7 +30,9 @@ COMPONENT_ORDER = ("tire", "suspension", "steering")
 DEFAULT_IMBALANCE_KG = 0.028
 DEFAULT_SPEED_MS = 75 * 0.44704
 DEFAULT_STOP_S = 5.0
-DEFAULT_STEP_S = 1e-3
+#: Chosen from the convergence study in results/REPORT.md: the first-order SW acceleration of
+#: Gauss-Seidel is within 1 % of the monolithic reference at 0.5 ms (1.5 % at 1 ms).
+DEFAULT_STEP_S = 5e-4
 
 
 def _models() -> dict[str, type]:
