@@ -17,14 +17,13 @@ Typical use::
 
 from __future__ import annotations
 
-import os
 import re
-import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
+from .atomic import atomic_path
 from .ssp import (
     NIBBLE_NS,
     SSC_NS,
@@ -180,17 +179,9 @@ def ssd_tree(
 
 
 def _write_atomically(path: Path, tree: ET.ElementTree) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            tree.write(f, encoding="UTF-8", xml_declaration=True)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    with atomic_path(path) as tmp, tmp.open("wb") as f:
+        tree.write(f, encoding="UTF-8", xml_declaration=True)
+    return Path(path)
 
 
 def write_ssd(
@@ -251,22 +242,13 @@ def write_ssv(
 def pack_ssp(path: Path, ssd: Path, fmus: Mapping[str, Path], extra_files: Iterable[Path] = ()) -> Path:
     """Pack an ``.ssp`` archive: the SSD as ``SystemStructure.ssd``, each FMU at its SSP-relative
     source (e.g. ``"resources/Tire.fmu": dist/Tire.fmu``), extra files (``.ssv``) at the root."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            zf.write(ssd, "SystemStructure.ssd")
-            for source, fmu in fmus.items():
-                zf.write(fmu, source)
-            for extra in extra_files:
-                zf.write(extra, Path(extra).name)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        zf.write(ssd, "SystemStructure.ssd")
+        for source, fmu in fmus.items():
+            zf.write(fmu, source)
+        for extra in extra_files:
+            zf.write(extra, Path(extra).name)
+    return Path(path)
 
 
 def connectors_from_fmu(fmu: Path, causalities: Iterable[str] = ("input", "output")) -> list[Connector]:

@@ -13,7 +13,6 @@ unit's own declarations (``PARAMETERS``, ``INPUTS``, ``OUTPUTS``, ``STATES``).
 from __future__ import annotations
 
 import importlib
-import os
 import shutil
 import sys
 import tempfile
@@ -26,6 +25,7 @@ from fmus.common.slave import UnitSlave
 from fmus.common.unit import UnitModel
 
 from .fmi_units import base_exponents
+from .results_io import atomic_path
 
 REPO = Path(__file__).resolve().parent.parent
 FMUS = REPO / "fmus"
@@ -206,14 +206,7 @@ def rewrite_model_description(source: Path, target: Path, model: type[UnitModel]
         complete_model_description(root, model)
         ET.indent(root)
         xml = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
-        fd, tmp_name = tempfile.mkstemp(dir=target.parent, suffix=".fmu.tmp")
-        os.close(fd)
-        try:
-            with zipfile.ZipFile(tmp_name, "w", zipfile.ZIP_DEFLATED) as out:
-                for item in archive.infolist():
-                    data = xml if item.filename == "modelDescription.xml" else archive.read(item.filename)
-                    out.writestr(item.filename, data)
-            os.replace(tmp_name, target)
-        except BaseException:
-            Path(tmp_name).unlink(missing_ok=True)
-            raise
+        with atomic_path(target) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as out:
+            for item in archive.infolist():
+                data = xml if item.filename == "modelDescription.xml" else archive.read(item.filename)
+                out.writestr(item.filename, data)

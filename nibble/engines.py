@@ -566,7 +566,9 @@ def _run_ecos(ssp: Path, step: float, n_steps: int, settings, recorded, timeout:
     ]
     # Ecos ignores the status of fmi2DoStep: a failing FMU crashes it (SIGSEGV) or leaves the
     # outputs frozen without any error (see docs/THIRD_PARTY_TOOLS.md).
-    _run_host(command, "Ecos", timeout, work)
+    # Even with Python started first, a pythonfmu FMU set now and then dies of heap corruption
+    # under load (seen once in a full test run): a rerun is a deterministic recomputation.
+    _run_host(command, "Ecos", timeout, work, crash_retries=1)
     return _read_table(work / "out.bin", n_steps, [key for key, _c, _v in recorded])
 
 
@@ -590,7 +592,7 @@ def _run_libcosim(ssp: Path, step: float, n_steps: int, settings, recorded, time
         "spec.txt",
         "out.bin",
     ]
-    _run_host(command, "libcosim", timeout, work)
+    _run_host(command, "libcosim", timeout, work, crash_retries=1)  # see run in Ecos above
     return _read_table(work / "out.bin", n_steps, [key for key, _c, _v in recorded])
 
 

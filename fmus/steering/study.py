@@ -11,11 +11,12 @@ from __future__ import annotations
 import math
 import os
 import pathlib
-import tempfile
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+
+from nibble.results_io import save_figure_atomic, write_text_atomic
 
 from .equations import LBF, SteeringModel
 
@@ -147,22 +148,6 @@ def linear_modes(model: SteeringModel, column_stiffness: float) -> np.ndarray:
     return np.sort(np.sqrt(np.abs(eigenvalues.real))) / (2.0 * math.pi)
 
 
-def _write_atomic(path: pathlib.Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as handle:
-        handle.write(text)
-    os.chmod(tmp, 0o644)  # mkstemp creates 0600
-    os.replace(tmp, path)
-
-
-def _save_figure(fig: object, path: pathlib.Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".png")
-    os.close(fd)
-    fig.savefig(tmp, dpi=120)  # type: ignore[attr-defined]
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
-
-
 def _timing(parameters: Mapping[str, object], steps: int = 2000) -> float:
     """Wall-clock microseconds per ``step(..., 1e-3)`` of the plain model under a 15 lbf sine."""
     import time
@@ -246,7 +231,7 @@ def run(out_dir: pathlib.Path) -> dict:
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title("Steering-wheel resonance vs tie-rod force (cf. thesis Fig. 5.13)")
     fig.tight_layout()
-    _save_figure(fig, out_dir / "resonance_vs_force.png")
+    save_figure_atomic(fig, out_dir / "resonance_vs_force.png")
     plt.close(fig)
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), sharey=False)
@@ -261,7 +246,7 @@ def run(out_dir: pathlib.Path) -> dict:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    _save_figure(fig, out_dir / "frequency_response.png")
+    save_figure_atomic(fig, out_dir / "frequency_response.png")
     plt.close(fig)
 
     # 2. Fig. 5.11 case: 15 lbf at 13.8 Hz.
@@ -288,7 +273,7 @@ def run(out_dir: pathlib.Path) -> dict:
     axes[0, 0].legend()
     fig.suptitle("15 lbf tie-rod force at 13.8 Hz (cf. thesis Fig. 5.11)")
     fig.tight_layout()
-    _save_figure(fig, out_dir / "fig_5_11_case.png")
+    save_figure_atomic(fig, out_dir / "fig_5_11_case.png")
     plt.close(fig)
 
     # 3. Communication-step independence, linear modes, cost.
@@ -320,7 +305,7 @@ def run(out_dir: pathlib.Path) -> dict:
         "microseconds_per_step": timing,
         "model1_tuned_parameters": dict(MODEL1_TUNED),
     }
-    _write_atomic(out_dir / "summary.md", _summary(results, curves))
+    write_text_atomic(out_dir / "summary.md", _summary(results, curves))
     return results
 
 

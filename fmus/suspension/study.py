@@ -6,11 +6,11 @@
 from __future__ import annotations
 
 import math
-import os
 import pathlib
-import tempfile
 
 import numpy as np
+
+from nibble.results_io import save_figure_atomic, write_text_atomic
 
 from .equations import SuspensionModel
 
@@ -162,22 +162,6 @@ def sweep(
     return rec
 
 
-def _write_text(path: pathlib.Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
-
-
-def _save(fig: object, path: pathlib.Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".png")
-    os.close(fd)
-    fig.savefig(tmp, dpi=110)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
-
-
 def run(out_dir: pathlib.Path) -> dict:
     """Compute the issue-4 acceptance numbers and figures; write summary.md and PNGs into out_dir."""
     import matplotlib
@@ -243,7 +227,7 @@ def run(out_dir: pathlib.Path) -> dict:
         axes[0, col].legend()
         axes[1, col].legend(fontsize=7)
     fig.tight_layout()
-    _save(fig, out_dir / "frf.png")
+    save_figure_atomic(fig, out_dir / "frf.png")
     plt.close(fig)
     # time-domain sine sweeps 1-20 Hz, 200 N (thesis Figs. 4.7-4.8)
     from scipy.signal import welch
@@ -273,12 +257,12 @@ def run(out_dir: pathlib.Path) -> dict:
         axes[2, col].set_xlabel("instantaneous frequency [Hz]")
         axes[0, col].legend()
     fig.tight_layout()
-    _save(fig, out_dir / "sweep.png")
+    save_figure_atomic(fig, out_dir / "sweep.png")
     plt.close(fig)
     psd_fig.tight_layout()
-    _save(psd_fig, out_dir / "sweep_psd.png")
+    save_figure_atomic(psd_fig, out_dir / "sweep_psd.png")
     plt.close(psd_fig)
-    _write_text(out_dir / "summary.md", _summary(res))
+    write_text_atomic(out_dir / "summary.md", _summary(res))
     return res
 
 

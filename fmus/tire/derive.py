@@ -48,15 +48,15 @@ Generalized coordinates q = (phi_H, phi_T, u_z); Lagrange's equations give M(q, 
 
 from __future__ import annotations
 
-import os
 import pathlib
 import subprocess
 import sys
-import tempfile
 from dataclasses import dataclass
 
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
+
+from nibble.results_io import write_text_atomic
 
 #: Order of the state vector (must match equations.TireModel.STATES).
 STATE_NAMES = (
@@ -434,10 +434,7 @@ def formatted_source(d: Derivation | None = None) -> str:
 def main() -> None:
     target = GENERATED_PATH
     text = formatted_source()
-    fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, target)
+    write_text_atomic(target, text)
     print(f"wrote {target}")
 
 

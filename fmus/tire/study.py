@@ -13,13 +13,13 @@ force on the right path.
 from __future__ import annotations
 
 import math
-import os
 import pathlib
-import tempfile
 import time
 from collections.abc import Callable, Mapping
 
 import numpy as np
+
+from nibble.results_io import save_figure_atomic, write_bytes_atomic
 
 from .equations import TireModel
 
@@ -168,21 +168,6 @@ def _amplitudes(result: Mapping[str, np.ndarray]) -> dict[str, complex]:
     return {k: first_harmonic(angle, result[k][mask]) for k in ("Fx_hub", "Fz_hub")}
 
 
-def _atomic_write(path: pathlib.Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "wb") as fh:
-        fh.write(data)
-    os.replace(tmp, path)
-
-
-def _save(fig: object, path: pathlib.Path) -> None:
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    _atomic_write(path, buf.getvalue())
-
-
 def step_cost(n: int = 2000) -> float:
     """Microseconds per ``step(t, x, u, 1e-3)`` (+ outputs) of the 30 g case at 70 mph."""
     model = TireModel({"imbalance_mass": 0.03})
@@ -241,7 +226,7 @@ def run(out_dir: pathlib.Path) -> dict:
     axes[-1].set_xlabel("time [s]")
     axes[-1].set_xlim(0, 1)
     fig.tight_layout()
-    _save(fig, out_dir / "states_70mph.png")
+    save_figure_atomic(fig, out_dir / "states_70mph.png")
     plt.close(fig)
 
     fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
@@ -258,7 +243,7 @@ def run(out_dir: pathlib.Path) -> dict:
     axes[-1].set_xlabel("time [s]")
     axes[-1].set_xlim(0, 1)
     fig.tight_layout()
-    _save(fig, out_dir / "forces_70mph.png")
+    save_figure_atomic(fig, out_dir / "forces_70mph.png")
     plt.close(fig)
 
     # Communication-step halving.
@@ -331,12 +316,12 @@ def run(out_dir: pathlib.Path) -> dict:
     ax.grid(True)
     ax.legend()
     fig.tight_layout()
-    _save(fig, out_dir / "uniformity_vs_speed.png")
+    save_figure_atomic(fig, out_dir / "uniformity_vs_speed.png")
     plt.close(fig)
 
     step_us, out_us = step_cost()
     numbers.update(step_us=step_us, outputs_us=out_us)
-    _atomic_write(out_dir / "summary.md", _summary(numbers).encode())
+    write_bytes_atomic(out_dir / "summary.md", _summary(numbers).encode())
     return numbers
 
 

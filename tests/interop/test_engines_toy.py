@@ -144,9 +144,14 @@ def test_non_python_host_crashes_without_libpython_and_runs_with_the_host_enviro
     bare = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")}
     without = subprocess.run(command, cwd=tmp_path, env=bare, capture_output=True, timeout=120)
     assert without.returncode != 0  # the FMU calls the Python C API with no interpreter loaded
-    with_env = subprocess.run(
-        command, cwd=tmp_path, env=merged_environment(bare), capture_output=True, timeout=120
-    )
+    # The stock CLI lets each FMU start and stop Python itself, which now and then corrupts the
+    # heap (docs/THIRD_PARTY_TOOLS.md, Known problems): a death by signal is run once more.
+    for _ in range(3):
+        with_env = subprocess.run(
+            command, cwd=tmp_path, env=merged_environment(bare), capture_output=True, timeout=120
+        )
+        if with_env.returncode >= 0:
+            break
     assert with_env.returncode == 0, with_env.stderr.decode()
     assert (tmp_path / "ssp.csv").read_text().count("\n") >= 11
 
