@@ -6,34 +6,18 @@ error measured here is the coupling error of the master's algorithm.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from toy_support import toy  # tests/master/toy_support.py, shared with conftest.py
 
 from master.errors import DivergenceError, FMUError, MasterError, ParameterError
 from master.execution import Execution
 from master.observers import read_csv, status_path
 from master.simulation import run
 from master.ssp import load_system
-
-
-def _load_toy_system():
-    path = Path(__file__).resolve().parent / "toy" / "toy_system.py"
-    spec = importlib.util.spec_from_file_location("nibble_master_toy_system", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-toy = _load_toy_system()
-
-
-@pytest.fixture(scope="session")
-def toy_fmus(tmp_path_factory) -> dict[str, Path]:
-    return toy.build_toy_fmus(tmp_path_factory.mktemp("toy_fmus"))
 
 
 @pytest.fixture(scope="session")

@@ -2,33 +2,17 @@
 
 from __future__ import annotations
 
-import importlib.util
 import zipfile
 from pathlib import Path
 
 import pytest
+from toy_support import toy  # tests/master/toy_support.py, shared with conftest.py
 
 from master.errors import SystemStructureError, UnsafeInputError
 from master.safety import ArchiveLimits, check_fmu_archive, parse_xml
 from master.simulation import run
 from master.ssp import Component, Connection, Connector, check_system, load_system, parse_ssd
 from master.ssp_writer import base_unit, validate_ssd_schema, validate_ssv_schema, write_ssv
-
-
-def _load_toy_system():
-    path = Path(__file__).resolve().parent / "toy" / "toy_system.py"
-    spec = importlib.util.spec_from_file_location("nibble_master_toy_system_ssp", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-toy = _load_toy_system()
-
-
-@pytest.fixture(scope="session")
-def toy_fmus(tmp_path_factory) -> dict[str, Path]:
-    return toy.build_toy_fmus(tmp_path_factory.mktemp("toy_fmus_ssp"))
 
 
 @pytest.fixture(scope="session")
