@@ -94,9 +94,8 @@ def write_front_corner(ssp_dir: Path = SSP_DIR) -> tuple[Path, Path]:
     return ssd, ssv
 
 
-def pack_front_corner(dist: Path, ssp_dir: Path = SSP_DIR) -> Path:
-    """``dist/FrontCorner.ssp``: the checked-in SSD and SSV with the built FMUs."""
+def pack_front_corner(dist: Path, ssp_dir: Path = SSP_DIR, out: Path | None = None) -> Path:
+    """``dist/FrontCorner.ssp`` (or ``out``): the SSD and SSV of ``ssp_dir`` with the built FMUs."""
     fmus = {f"resources/{OUR_MODEL[r]}.fmu": dist / f"{OUR_MODEL[r]}.fmu" for r in COMPONENT_ORDER}
-    return pack_ssp(
-        dist / f"{SYSTEM_NAME}.ssp", ssp_dir / "SystemStructure.ssd", fmus, [ssp_dir / PARAMETER_SET]
-    )
+    target = out if out is not None else dist / f"{SYSTEM_NAME}.ssp"
+    return pack_ssp(target, ssp_dir / "SystemStructure.ssd", fmus, [ssp_dir / PARAMETER_SET])

@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from master.simulation import run as master_run
-from master.ssp_writer import pack_ssp, write_ssd, write_ssv
 from nibble.engines import EngineError, run_ssp_with
 
 STOP = 0.3
@@ -28,38 +27,20 @@ STATE_OUTPUTS = ["steering.sw_angle", "steering.y_rack", "steering.sw_acc", "sus
 #: it), Ecos re-reads every output after setting the next step's inputs, so for Ecos the value
 #: that was exchanged is the receiver's input.
 EXCHANGED = [("tire.Fx_hub", "suspension.Fx_hub"), ("suspension.F_rack", "steering.F_rack")]
+DIST = Path(__file__).resolve().parents[2] / "dist"
 RECORD = STATE_OUTPUTS + [name for pair in EXCHANGED for name in pair]
 
 
 @pytest.fixture(scope="module")
 def front_corner_ssp(fmu_path, tmp_path_factory) -> Path:
-    from master.ssp import DefaultExperiment
-    from nibble.build import unit_source
-    from nibble.contract import OUR_MODEL
-    from nibble.system import (
-        COMPONENT_ORDER,
-        DEFAULT_STEP_S,
-        DEFAULT_STOP_S,
-        PARAMETER_SET,
-        SYSTEM_NAME,
-        f150_parameters,
-        front_corner_components,
-        front_corner_connections,
-    )
+    """The front corner as `nibble build` packs it, from the units' declarations and fresh FMUs."""
+    from nibble.system import SYSTEM_NAME, pack_front_corner, write_front_corner
 
-    models = {role: unit_source(f"fmus.{role}").model for role in COMPONENT_ORDER}
+    for model in ("Tire", "Suspension", "Steering"):
+        fmu_path(model)
     directory = tmp_path_factory.mktemp("front_corner")
-    ssd = write_ssd(
-        directory / "SystemStructure.ssd",
-        SYSTEM_NAME,
-        front_corner_components(models),
-        front_corner_connections(),
-        DefaultExperiment(0.0, DEFAULT_STOP_S, DEFAULT_STEP_S),
-        parameter_set=PARAMETER_SET,
-    )
-    ssv = write_ssv(directory / PARAMETER_SET, f150_parameters(models), name="F150")
-    fmus = {f"resources/{OUR_MODEL[role]}.fmu": fmu_path(OUR_MODEL[role]) for role in COMPONENT_ORDER}
-    return pack_ssp(directory / f"{SYSTEM_NAME}.ssp", ssd, fmus, [ssv])
+    write_front_corner(directory)
+    return pack_front_corner(DIST, ssp_dir=directory, out=directory / f"{SYSTEM_NAME}.ssp")
 
 
 @pytest.fixture(scope="module")
