@@ -88,12 +88,21 @@ def safe_extract(archive: Path, destination: Path, limits: ArchiveLimits = DEFAU
     members = check_archive(archive, limits)
     destination = Path(destination).resolve()
     destination.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
     with zipfile.ZipFile(archive) as zf:
         for info in members:
             target = (destination / info.filename).resolve()
             if os.path.commonpath([destination, target]) != str(destination):
                 raise UnsafeInputError(f"{archive}: member '{info.filename}' would leave {destination}")
-            zf.extract(info, destination)
+            try:
+                zf.extract(info, destination)
+            except (zipfile.BadZipFile, EOFError, OSError) as e:
+                # A member whose data disagrees with its header (size, CRC): keep no half file.
+                for path in [*written, target]:
+                    if path.is_file():
+                        path.unlink()
+                raise UnsafeInputError(f"{archive}: member '{info.filename}' is corrupt ({e})") from e
+            written.append(target)
     return destination
 
 

@@ -133,7 +133,11 @@ def _resolve_source(root: Path, source: str, what: str) -> Path:
     path = unquote(parsed.path)
     if PurePosixPath(path).is_absolute() or (len(path) > 1 and path[1] == ":"):
         raise SystemStructureError(f"{what}: absolute source path '{source}' is not allowed")
-    return (root / path).resolve()
+    resolved = (root / path).resolve()
+    if not resolved.is_relative_to(root.resolve()):
+        # An untrusted SSP must not load an FMU binary or a parameter set from elsewhere on disk.
+        raise SystemStructureError(f"{what}: source '{source}' leaves the SSP; it must lie inside it")
+    return resolved
 
 
 def _float(element: Element, attribute: str, where: str) -> float | None:
@@ -434,6 +438,37 @@ def _fmu_problems(component: Component, fmu: Path, model_description) -> list[st
     return problems
 
 
+def _fmu_unit_problems(system: System, descriptions: dict) -> list[str]:
+    """Connections whose SSD connectors leave a unit out, checked with the units the FMUs declare."""
+    units = {
+        (name, v.name): v.unit
+        for name, description in descriptions.items()
+        for v in description.modelVariables
+    }
+    problems = []
+    for c in system.connections:
+        start = (
+            system.component(c.start_element).connector(c.start_connector)
+            if c.start_element in descriptions
+            else None
+        )
+        end = (
+            system.component(c.end_element).connector(c.end_connector)
+            if c.end_element in descriptions
+            else None
+        )
+        if start is None or end is None or (start.unit is not None and end.unit is not None):
+            continue  # unknown ends are reported elsewhere; declared units were compared already
+        source_unit = start.unit or units.get((c.start_element, c.start_connector))
+        target_unit = end.unit or units.get((c.end_element, c.end_connector))
+        if source_unit != target_unit:
+            problems.append(
+                f"connection {c.label}: unit mismatch, '{source_unit or 'no unit'}' -> "
+                f"'{target_unit or 'no unit'}' (as the FMUs declare them; the master does no unit conversion)"
+            )
+    return problems
+
+
 def check_system(system: System, limits: ArchiveLimits = DEFAULT_LIMITS) -> dict:
     """Validate `system` against itself and its FMUs; return {component name: ModelDescription}.
 
@@ -459,6 +494,7 @@ def check_system(system: System, limits: ArchiveLimits = DEFAULT_LIMITS) -> dict
             continue
         descriptions[component.name] = description
         problems += _fmu_problems(component, fmu, description)
+    problems += _fmu_unit_problems(system, descriptions)
     if problems:
         raise SystemStructureError(f"{system.ssd_path}: invalid system:\n  " + "\n  ".join(problems))
     return descriptions

@@ -94,6 +94,12 @@ def check_fmu(path: str | Path, role: str) -> CheckReport:
     if role not in ROLES:
         raise ValueError(f"role must be one of {sorted(ROLES)}, not {role!r}")
     report = CheckReport(str(path), role, [], [])
+    version = _declared_fmi_version(Path(path))
+    if version != "2.0":
+        # Checked before FMPy parses the file: it reads an FMI 1.0 description with other rules
+        # and fails on our variables with an unreadable message.
+        report.problems.append(f"FMI version is {version}, need 2.0")
+        return report
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as error:  # noqa: BLE001 - any unreadable archive is a failed check
@@ -128,3 +134,18 @@ def check_fmu(path: str | Path, role: str) -> CheckReport:
 
 def _record(report: CheckReport, condition: bool, passed: str, failed: str) -> None:
     (report.passed_checks if condition else report.problems).append(passed if condition else failed)
+
+
+def _declared_fmi_version(path: Path) -> str:
+    """The ``fmiVersion`` attribute of the FMU's modelDescription, read with the safe XML parser."""
+    import zipfile
+
+    from master.errors import UnsafeInputError
+    from master.safety import parse_xml
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            root = parse_xml(archive.read("modelDescription.xml"), f"{path.name}: modelDescription.xml")
+    except (OSError, KeyError, zipfile.BadZipFile, UnsafeInputError) as error:
+        return f"unknown ({error})"
+    return root.get("fmiVersion") or "missing"

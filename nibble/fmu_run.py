@@ -8,11 +8,14 @@ as an FMI 2.0 CS master does.
 from __future__ import annotations
 
 import contextlib
+import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -146,3 +149,28 @@ def simulate_fmu(
     result = {"time": time}
     result.update({name: rows[:, j] for j, name in enumerate(outputs)})
     return result
+
+
+def pythonfmu_loaded() -> bool:
+    """Whether an FMU binary is mapped into this process (Linux: /proc/self/maps)."""
+    try:
+        with open("/proc/self/maps") as maps:
+            return any("/binaries/linux64/" in line for line in maps)
+    except OSError:
+        return False
+
+
+def exit_process(code: int) -> NoReturn:
+    """End the process with ``code``, skipping interpreter teardown once an FMU was loaded.
+
+    pythonfmu 0.7.0's binary keeps a static shared pointer to its Python state that the exit
+    handlers destroy before the library's own destructor uses it: a use-after-free at exit
+    that sometimes aborts a process whose work is complete ("corrupted double-linked list",
+    exit status 134). Everything this project writes is written atomically before it exits,
+    so skipping the teardown loses nothing.
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if pythonfmu_loaded():
+        os._exit(code)
+    sys.exit(code)

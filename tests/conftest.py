@@ -9,7 +9,12 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 DIST = REPO / "dist"
-_FOLDER = {"Tire": "tire", "Suspension": "suspension", "Steering": "steering"}
+_FOLDER = {
+    "Tire": "tire",
+    "Suspension": "suspension",
+    "Steering": "steering",
+    "PlaybackTire": "playback_tire",
+}
 
 
 def _newest_source(folder: str) -> float:
@@ -33,3 +38,19 @@ def built_fmu(model_name: str) -> Path:
 def fmu_path() -> Callable[[str], Path]:
     """``fmu_path("Steering")`` -> path of the built FMU."""
     return built_fmu
+
+
+_exit_status = {"code": 0}
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    _exit_status["code"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """Leave without the interpreter teardown that pythonfmu 0.7.0 corrupts (see exit_process)."""
+    from nibble.fmu_run import exit_process, pythonfmu_loaded
+
+    if pythonfmu_loaded():
+        exit_process(_exit_status["code"])

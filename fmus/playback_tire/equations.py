@@ -1,0 +1,226 @@
+"""Playback tire: measured force harmonics at the hub, a second implementation of the tire role.
+
+Where an OEM has uniformity-machine or road-wheel measurements of a tire but no structural model,
+it can drop this unit into the front corner in place of ``Tire`` (same contract, docs/CONTRACT.md):
+it replays the measured first- and second-order hub-force harmonics at the wheel order, which it
+tracks from its own ``wheel_angle`` state (the integral of ``speed / R``). It has no tire modes.
+
+Force of the wheel on the spindle (signs and angles as the ``Tire`` unit, DESIGN sec. 2):
+
+    Fx_hub = s(v) [Fx1 cos(th + Fx1_phase) + Fx2 cos(2 th + Fx2_phase)] + Fx_mass
+             - moving_mass_x ax_hub
+    Fz_hub = Fz_static + s(v) [Fz1 cos(th + Fz1_phase) + Fz2 cos(2 th + Fz2_phase)] + Fz_mass
+             + radial_stiffness (runout_amplitude cos(th + runout_phase) - z_hub) - radial_damping vz_hub
+             - moving_mass_z az_hub
+
+with ``th = wheel_angle``. An angle of the tire (a phase) is where on the tire the feature sits,
+measured from its reference mark; the feature is in the contact patch when ``th + angle = 0``
+(mod 2 pi), so a harmonic peaks there, as the ``R1H_phase``/``T1H_phase`` of ``Tire``.
+
+Speed scaling of the played-back harmonics: they were measured at ``reference_speed`` and scale as
+``s(v) = (speed / reference_speed) ** speed_exponent``. ``speed_exponent = 0`` (default) keeps the
+amplitude constant, as the force variation of geometry and stiffness nonuniformity does on a
+uniformity machine; ``2`` makes it grow like a mass imbalance's ``m R Omega^2``; a value fitted to
+road-wheel runs at several speeds is allowed (0 to 4).
+
+The contract's nonuniformity parameters map onto the same hub forces for a rigid tire:
+
+* ``imbalance_mass`` m at ``imbalance_angle`` a on the tread at radius ``R``: the reaction of the
+  mass to its centripetal acceleration, ``Fx_mass = -m R Omega^2 sin(th + a)``,
+  ``Fz_mass = -m R Omega^2 cos(th + a)`` with ``Omega = speed / R`` (at the bottom, a = 0, it pulls
+  the spindle down); the ``Tire`` unit's tread ring additionally filters it through its sidewalls;
+* ``counterbalance_mass`` at ``counterbalance_angle`` on the hub at ``RH``: the same with ``RH``;
+* ``runout_amplitude`` A at ``runout_phase``: the radial spring between hub and road, compressed by
+  the run-out, gives ``radial_stiffness A cos(th + runout_phase)`` (the quasi-static relation of
+  radial force variation to radial run-out). With ``radial_stiffness = 0`` run-out makes no force.
+
+Hub impedance. A measured harmonic is a blocked force (hub fixed on the machine). Replayed on a
+moving hub it must keep the tire's reaction to hub motion, or the corner loses the tire's mass and
+vertical spring: ``radial_stiffness``/``radial_damping`` (hub to road, vertical; default the static
+rate of the ``Tire`` unit, kz kT / (kz + kT) of Table 3.2) and ``moving_mass_x``/``moving_mass_z``
+(inertial reaction of the tire mass moving with the hub, beyond the hub's own translating mass
+which the suspension carries; defaults for a rigid wheel of Table 3.2 rolling without slip:
+vertical the tread ring mT, fore-aft mT + mT R^2/R^2 + mH RH^2/R^2 = 17.2 kg). The ``Tire`` unit's
+fore-aft hub impedance at the 14 Hz wheel order, measured by driving its hub sinusoidally, is an
+18.7 kg mass and a 214 N.s/m damper (its tread ring, on compliant sidewalls whose modes lie above the
+wheel order, follows the hub with some amplification). The suspension carries the wheel's own
+translating mass (M_T - M_ring), not the tread ring nor the spin inertia. Nothing
+acts on ``x_hub`` itself: a rolling tire has no static fore-aft spring to ground. All of them zero
+make the unit a pure force source (the hub force is then exactly the played-back force).
+
+``Fy_contact = C_alpha * toe`` as in ``Tire``. Left out: tread-ring dynamics and the tangential
+force of run-out (effective rolling radius variation), both of which ``Tire`` models.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..common.errors import InvalidValueError
+from ..common.unit import Inputs, UnitModel
+from ..common.variables import Param, Signal, non_negative, positive
+
+#: Static radial rate of the ``Tire`` unit: sidewall kz and contact patch kT in series (Table 3.2).
+_KZ, _KT = 346079.9999, 108593.1966
+TIRE_STATIC_RADIAL_RATE = _KZ * _KT / (_KZ + _KT)
+#: Tread-ring mass, radius and hub (wheel) mass, radius of the ``Tire`` unit (Table 3.2).
+TREAD_MASS, _R, _MH, _RH = 6.96, 0.38195, 9.07, 0.2286
+#: Fore-aft apparent mass of a rigid wheel rolling without slip on the hub, beyond the hub's own
+#: translating mass (which the suspension carries): tread translation mT, tread rotation mT R^2 / R^2
+#: and hub rotation mH RH^2 / R^2 (17.2 kg).
+RIGID_ROLLING_MASS_X = 2.0 * TREAD_MASS + _MH * _RH**2 / _R**2
+#: Order, force direction of each played-back harmonic.
+HARMONICS = ((1, "x"), (1, "z"), (2, "x"), (2, "z"))
+
+
+def _harmonic_parameters() -> list[Param]:
+    params = []
+    for order, axis in HARMONICS:
+        name = f"F{axis}{order}"
+        what = f"{'first' if order == 1 else 'second'}-order {'fore-aft' if axis == 'x' else 'vertical'}"
+        params += [
+            non_negative(
+                name, 0.0, "N", f"{what} hub-force harmonic amplitude at reference_speed (half p-p)"
+            ),
+            Param(f"{name}_phase", 0.0, "rad", f"tire angle at which the {what} harmonic peaks"),
+        ]
+    return params
+
+
+def _parameters() -> tuple[Param, ...]:
+    return (
+        positive("R", 0.38195, "m", "effective rolling radius (spin rate = speed / R)"),
+        positive("RH", 0.2286, "m", "radius of the counterbalance mass on the hub"),
+        *_harmonic_parameters(),
+        positive("reference_speed", 33.528, "m/s", "vehicle speed at which the harmonics were measured"),
+        Param(
+            "speed_exponent",
+            0.0,
+            "1",
+            "harmonics scale as (speed/reference_speed)^n: 0 constant (geometry), 2 mass-imbalance-like",
+            minimum=0.0,
+            maximum=4.0,
+        ),
+        non_negative("imbalance_mass", 0.0, "kg", "point mass on the tread at R (adds m R Omega^2)"),
+        Param("imbalance_angle", 0.0, "rad", "tire angle of the imbalance mass (at the bottom when 0)"),
+        non_negative("counterbalance_mass", 0.0, "kg", "point mass on the hub at RH (a rim weight)"),
+        Param("counterbalance_angle", 0.0, "rad", "tire angle of the counterbalance mass"),
+        non_negative(
+            "runout_amplitude", 0.0, "m", "first-harmonic radial run-out (half p-p), via radial_stiffness"
+        ),
+        Param("runout_phase", 0.0, "rad", "tire angle of the run-out high point"),
+        non_negative(
+            "radial_stiffness",
+            TIRE_STATIC_RADIAL_RATE,
+            "N/m",
+            "radial rate between hub and road (0: force source)",
+        ),
+        non_negative("radial_damping", 0.0, "N.s/m", "radial damping between hub and road"),
+        non_negative(
+            "moving_mass_x",
+            RIGID_ROLLING_MASS_X,
+            "kg",
+            "tire mass moving with the hub fore-aft (reaction -m ax_hub)",
+        ),
+        non_negative(
+            "moving_mass_z", TREAD_MASS, "kg", "tire mass moving with the hub vertically (-m az_hub)"
+        ),
+        non_negative("Fz_static", 6500.0, "N", "static wheel load carried by the spindle"),
+        non_negative("C_alpha", 15000.0, "N/rad", "lateral slip stiffness (Table 3.1 ks)"),
+    )
+
+
+class PlaybackTireModel(UnitModel):
+    """Hub forces replayed from measured harmonics at the wheel order (no tire dynamics)."""
+
+    MODEL_NAME = "PlaybackTire"
+    DESCRIPTION = (
+        "Playback tire: first- and second-order hub-force harmonics from uniformity-machine or "
+        "road-wheel measurements, speed-scaled, plus rigid-tire imbalance, run-out and radial rate."
+    )
+    PARAMETERS = _parameters()
+    INPUTS = (
+        Signal("speed", "m/s", "vehicle speed (>= 0); the spin rate is speed / R", 33.528),
+        Signal("x_hub", "m", "wheel-centre displacement, forward (not used)"),
+        Signal("z_hub", "m", "wheel-centre displacement, up"),
+        Signal("vx_hub", "m/s", "wheel-centre velocity, forward (not used)"),
+        Signal("vz_hub", "m/s", "wheel-centre velocity, up"),
+        Signal("ax_hub", "m/s2", "wheel-centre acceleration, forward"),
+        Signal("az_hub", "m/s2", "wheel-centre acceleration, up"),
+        Signal("toe", "rad", "knuckle rotation about +Z (steer left positive)"),
+        Signal("toe_rate", "rad/s", "toe rate (not used)"),
+    )
+    OUTPUTS = (
+        Signal("Fx_hub", "N", "force of the wheel on the spindle, forward"),
+        Signal("Fz_hub", "N", "force of the wheel on the spindle, up, including Fz_static", 6500.0),
+        Signal("Fy_contact", "N", "lateral road force on the tire at the contact patch, +Y = left"),
+        Signal("wheel_angle", "rad", "wheel spin angle about +Y, forward rolling positive"),
+        Signal("spin_rate", "rad/s", "wheel spin rate speed / R", 33.528 / 0.38195),
+    )
+    STATES = (Signal("wheel_angle", "rad", "wheel spin angle, integral of speed / R"),)
+    DEFAULT_STEP = 1e-3
+    DEFAULT_STOP = 1.0
+
+    def check_inputs(self, u: Inputs) -> None:
+        super().check_inputs(u)
+        if not u["speed"] >= 0.0:
+            raise InvalidValueError("speed", u["speed"], ">= 0 m/s (the tire rolls forward)")
+
+    def initial_state(self, t0: float, u: Inputs) -> np.ndarray:
+        """The wheel angle starts at 0: every feature at angle 0 is in the contact patch at t0."""
+        self.check_inputs(u)
+        return np.zeros(1)
+
+    def derivatives(self, t: float, x: np.ndarray, u: Inputs) -> np.ndarray:
+        return np.array([float(u["speed"]) / self.p.R])
+
+    def step(self, t: float, x: np.ndarray, u: Inputs, dt: float) -> np.ndarray:
+        """Exact for the held speed: the angle advances by speed / R * dt."""
+        self.check_inputs(u)
+        return np.array([float(x[0]) + float(u["speed"]) / self.p.R * dt])
+
+    def speed_scale(self, speed: float) -> float:
+        """Factor of the played-back harmonics at ``speed`` (1 at reference_speed)."""
+        if self.p.speed_exponent == 0.0:
+            return 1.0  # also at standstill (0 ** 0 is 1 in Python too; explicit for clarity)
+        return (speed / self.p.reference_speed) ** self.p.speed_exponent
+
+    def harmonic_forces(self, wheel_angle: float, speed: float) -> tuple[float, float]:
+        """(Fx, Fz) of the played-back harmonics and the rigid-tire masses, without Fz_static,
+        run-out and the radial spring."""
+        p = self.p
+        scale = self.speed_scale(speed)
+        force = {"x": 0.0, "z": 0.0}
+        for order, axis in HARMONICS:
+            name = f"F{axis}{order}"
+            force[axis] += (
+                scale * getattr(p, name) * math.cos(order * wheel_angle + getattr(p, f"{name}_phase"))
+            )
+        omega_sq = (speed / p.R) ** 2
+        for mass, radius, angle in (
+            (p.imbalance_mass, p.R, p.imbalance_angle),
+            (p.counterbalance_mass, p.RH, p.counterbalance_angle),
+        ):
+            # Reaction of a point mass on the wheel to its centripetal acceleration (Tire convention:
+            # position radius (-sin, -cos) of th + angle in (X, Z)).
+            force["x"] -= mass * radius * omega_sq * math.sin(wheel_angle + angle)
+            force["z"] -= mass * radius * omega_sq * math.cos(wheel_angle + angle)
+        return force["x"], force["z"]
+
+    def outputs(self, t: float, x: np.ndarray, u: Inputs) -> dict[str, float]:
+        self.check_inputs(u)
+        p = self.p
+        wheel_angle = float(x[0])
+        speed = float(u["speed"])
+        fx, fz = self.harmonic_forces(wheel_angle, speed)
+        runout = p.runout_amplitude * math.cos(wheel_angle + p.runout_phase)
+        radial = p.radial_stiffness * (runout - float(u["z_hub"])) - p.radial_damping * float(u["vz_hub"])
+        return {
+            "Fx_hub": fx - p.moving_mass_x * float(u["ax_hub"]),
+            "Fz_hub": p.Fz_static + fz + radial - p.moving_mass_z * float(u["az_hub"]),
+            "Fy_contact": p.C_alpha * float(u["toe"]),
+            "wheel_angle": wheel_angle,
+            "spin_rate": speed / p.R,
+        }
