@@ -138,6 +138,37 @@ def convergence_figure(reference: NibbleSummary, rows: list[dict], path: Path) -
     plt.close(fig)
 
 
+#: What the convergence table shows, in words (the numbers above change with the units, the
+#: structure of the errors does not).
+CONVERGENCE_NOTES = [
+    "- Every scheme converges at first order: FMI 2.0 CS holds inputs over a step. The default step"
+    " of 0.5 ms (SSD annotation) is the largest at which Gauss-Seidel with constant hold stays within"
+    " 1 % of the reference; at the thesis's 4 ms (250 Hz) the error is the one in the first row.",
+    "- Linear extrapolation makes the error larger, not smaller: the tire unit already moves the hub"
+    " along the path its held position, velocity and acceleration define (its hub inputs are samples"
+    " at the start of the step), so holding the mean of an extrapolated value over the step leads"
+    " the hub by half a step. Constant hold is the right choice for this system.",
+    "- The iterative scheme converges each step to end-of-step input values held over the step"
+    " (an implicit, first-order coupling): it is stable but not more accurate here, at ~10x the cost."
+    " Jacobi has about twice the error of Gauss-Seidel, as expected from its one-step-old inputs.",
+]
+
+
+def study_sections(out: Path) -> list[str]:
+    """Sections of the studies that run from their own commands (sweep, sensitivity, calibrate)."""
+    from . import calibrate, sensitivity, sweep
+
+    sections = []
+    if (out / "sweep" / "sweep.json").exists():
+        sections += [sweep.sweep_section(out / "sweep"), ""]
+    if (out / "sensitivity" / "sensitivity.json").exists():
+        results = sensitivity.load_results(out / "sensitivity")
+        sections += [sensitivity.sensitivity_section(results, image_prefix="sensitivity/"), ""]
+    if (out / "calibration" / "calibration.json").exists():
+        sections += [calibrate.calibration_section(out / "calibration"), ""]
+    return sections
+
+
 def build_report(out: Path = RESULTS, duration: float = 5.0, quick: bool = False) -> Path:
     """Run every study and write ``out/REPORT.md`` with its figures and tables."""
     out.mkdir(parents=True, exist_ok=True)
@@ -326,6 +357,8 @@ def build_report(out: Path = RESULTS, duration: float = 5.0, quick: bool = False
         "",
         "![convergence](convergence.png)",
         "",
+        *CONVERGENCE_NOTES,
+        "",
     ]
 
     ratios = [a / m for a, m in zip(sw, studies.MEASURED_SW_ACC, strict=True)]
@@ -351,6 +384,7 @@ def build_report(out: Path = RESULTS, duration: float = 5.0, quick: bool = False
         "",
     ]
 
+    sections += study_sections(out)
     elapsed = wallclock.perf_counter() - started
     header = [
         "# Validation report: nibble vs the thesis (Mangun 2006, chapters 6-7)",

@@ -80,7 +80,7 @@ def run_cosimulation(args: argparse.Namespace, parameters: Mapping[str, float | 
             stop_time=args.duration,
             step=args.step,
             algorithm=args.algorithm,
-            extrapolation=args.extrapolation or ("linear" if args.algorithm == "iterative" else "constant"),
+            extrapolation=args.extrapolation,
             parameters=parameters,
             record=RECORDED,
             out_csv=args.out,
@@ -156,10 +156,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--algorithm", default="gauss-seidel", choices=["gauss-seidel", "jacobi", "iterative"])
     p.add_argument(
         "--extrapolation",
-        default=None,
+        default="constant",
         choices=["constant", "linear", "quadratic"],
-        help="input extrapolation (default: linear for iterative, whose constant hold is the end value"
-        " of the step; constant otherwise)",
+        help="input extrapolation (default constant: see results/REPORT.md, section 5)",
     )
     p.add_argument("--set", action="append", metavar="COMPONENT.VARIABLE=VALUE", help="override a parameter")
     p.add_argument(

@@ -339,7 +339,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
             n_workers=n,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address=":0",  # any free port: several sweeps may run on one machine
             silence_logs=logging.ERROR,
         ) as cluster,
         Client(cluster) as client,
@@ -470,7 +470,8 @@ def runup_spectrogram(
     n = max(16, round(segment_s / dt))
     hop = max(1, n // 4)
     window = get_window("hann", n)
-    frequency = np.fft.rfftfreq(n, dt)
+    n_fft = 4 * n  # zero padding: a 0.25 Hz grid keeps the scalloping loss at an order below 3 %
+    frequency = np.fft.rfftfreq(n_fft, dt)
     keep = frequency <= PSD_MAX_HZ
     acc = np.degrees(np.asarray(columns["steering.sw_acc"]))
     angle = np.asarray(columns["tire.wheel_angle"])
@@ -479,8 +480,8 @@ def runup_spectrogram(
     for start in range(0, len(time) - n + 1, hop):
         sl = slice(start, start + n)
         segment = acc[sl] - np.mean(acc[sl])
-        spectrum = np.abs(np.fft.rfft(segment * window)) * 2.0 / np.sum(window)  # sine amplitude
-        amplitude.append(spectrum[keep].tolist())
+        spectrum = np.abs(np.fft.rfft(segment * window, n_fft)) * 2.0 / np.sum(window)  # sine amplitude
+        amplitude.append([float(f"{a:.4g}") for a in spectrum[keep]])
         centres.append(float(np.mean(time[sl])))
         speeds.append(float(np.mean(speed[sl])))
         orders.append(abs(float(angle[start + n - 1] - angle[start])) / (2.0 * math.pi * (n - 1) * dt))
@@ -549,6 +550,7 @@ def plot_campbell(runup: Mapping[str, Any], path: Path, title: str = "") -> None
     fig.colorbar(mesh, ax=ax, label="SW acc. amplitude [dB re 1 deg/s²]")
     ax.plot(speed, order1, "w--", lw=1.2, label="1st wheel order")
     ax.plot(speed, 2 * order1, "w:", lw=1.2, label="2nd wheel order")
+    ax.plot(speed, 3 * order1, "w-.", lw=0.8, alpha=0.7, label="3rd wheel order")
     ax.set_ylim(0, freq.max())
     ax.set_xlabel("speed [mph]")
     ax.set_ylabel("frequency [Hz]")
@@ -658,28 +660,37 @@ def run_sweep(
         "failed": sum(r["status"] != "complete" for r in records),
         "wall_s": elapsed,
         "compute_s": sum(r.get("wall_s", 0.0) for r in records if not r["cached"]),
+        "compute_s_all_runs": sum(r.get("wall_s", 0.0) for r in records),
         "crossings_mph": crossings,
         "files": files,
     }
-    write_text_atomic(out_dir / "sweep.md", sweep_markdown(rows, summary, duration, step, algorithm, runup))
+    summary.update(duration_s=duration, step_s=step, algorithm=algorithm, runup=runup)
+    write_text_atomic(out_dir / "sweep.md", sweep_markdown(rows, summary))
     summary["rows"] = rows
+    write_text_atomic(out_dir / "sweep.json", json.dumps(summary, indent=1))
     return summary
 
 
+def sweep_section(out_dir: Path = DEFAULT_OUT, image_prefix: str = "sweep/") -> str:
+    """The sweep section for results/REPORT.md, from ``out_dir/sweep.json``."""
+    summary = json.loads((out_dir / "sweep.json").read_text())
+    summary["crossings_mph"] = {float(k): v for k, v in summary["crossings_mph"].items()}
+    text = sweep_markdown(summary["rows"], summary, image_prefix)
+    return text.replace("# Speed x imbalance sweep", "## Speed x imbalance sweep (Dask)", 1)
+
+
 def sweep_markdown(
-    rows: Sequence[dict[str, float]],
-    summary: Mapping[str, Any],
-    duration: float,
-    step: float,
-    algorithm: str,
-    runup: tuple[float, float, float, float] | None,
+    rows: Sequence[dict[str, float]], summary: Mapping[str, Any], image_prefix: str = ""
 ) -> str:
+    duration, step, algorithm, runup = (summary[k] for k in ("duration_s", "step_s", "algorithm", "runup"))
     lines = [
         "# Speed x imbalance sweep",
         "",
         f"{summary['runs']} runs ({summary['computed']} computed, {summary['cached']} from the cache,"
         f" {summary['failed']} failed) in {summary['wall_s']:.0f} s wall time"
-        f" ({summary['compute_s']:.0f} s of simulation). Each grid run: {duration:g} s at {step * 1e3:g} ms,"
+        f" ({summary['compute_s']:.0f} s of simulation in this invocation; all runs together took"
+        f" {summary.get('compute_s_all_runs', 0.0):.0f} s of worker time). Each grid run: {duration:g} s"
+        f" at {step * 1e3:g} ms,"
         f" {algorithm}; first-order amplitudes over the second half of the run. Table: `sweep_table.csv`.",
         "",
         "| imbalance [g] | 400 deg/s2 first crossed at [mph] | peak SW acc. [deg/s2] | at [mph] |",
@@ -688,18 +699,25 @@ def sweep_markdown(
     for g, v in summary["crossings_mph"].items():
         rs = [r for r in rows if r["imbalance_g"] == g and math.isfinite(r["sw_acc_deg_s2"])]
         peak = max(rs, key=lambda r: r["sw_acc_deg_s2"]) if rs else None
-        crossing = "-" if v is None else f"{v:.1f}"
+        if v is not None:
+            crossing = f"{v:.1f}"
+        elif rs and min(r["sw_acc_deg_s2"] for r in rs) > NIBBLE_THRESHOLD_DEG_S2:
+            crossing = "above at every speed"
+        elif rs and max(r["sw_acc_deg_s2"] for r in rs) <= NIBBLE_THRESHOLD_DEG_S2:
+            crossing = "never reached"
+        else:
+            crossing = "not crossed from below"
         if peak is None:
             lines.append(f"| {g:g} | {crossing} | - | - |")
         else:
             lines.append(f"| {g:g} | {crossing} | {peak['sw_acc_deg_s2']:.0f} | {peak['speed_mph']:g} |")
-    lines += ["", "![SW acceleration vs speed](sw_acc_vs_speed.png)", ""]
+    lines += ["", f"![SW acceleration vs speed]({image_prefix}sw_acc_vs_speed.png)", ""]
     if runup is not None:
         lines += [
             f"Run-up: `tire.speed` ramped {runup[0]:g} -> {runup[1]:g} mph over {runup[2]:g} s at"
             f" {runup[3]:g} g (master `inputs=`), spectra of 1 s Hann windows:",
             "",
-            "![Campbell diagram](campbell.png)",
+            f"![Campbell diagram]({image_prefix}campbell.png)",
             "",
         ]
     return "\n".join(lines)

@@ -1,0 +1,411 @@
+"""``nibble sensitivity``: thesis Figs. 7.7-7.10, steering parameters varied at 65-80 mph, 28 g.
+
+Factors (thesis Ch. 7, "Parameter Variation"), each a multiplicative change of the SSV value:
+
+* column damping ``steering.Cb2`` +-50 % (Fig. 7.7);
+* steering-wheel inertia ``steering.Isw`` +-25 % (Fig. 7.8);
+* compliant-friction stiffness +-20 % (Fig. 7.9): the stiffness of the column friction spring
+  ``Kmesh2``, the element that sets the steering-wheel mode ("modifies the resonant frequency
+  by affecting how much sticking is involved"). With ``friction_model = 0`` (the default) the
+  unit computes it from eq. 5.6/5.7, ``Kmesh2 = (2 pi f_n)^2 Isw`` with
+  ``f_n = fn_zero_force exp(-fn_softening TRF)``, so a factor s on the stiffness at every
+  tie-rod force is ``fn_zero_force * sqrt(s)``; with ``friction_model = 1`` it is ``Kmesh2 * s``;
+* torsion bar ``steering.Ktbar`` +-20 % (Fig. 7.10).
+
+The inertia factor holds the friction stiffness: with model 0, eq. 5.7 would otherwise scale
+``Kmesh2`` with ``Isw`` and leave the column frequency sqrt(Kmesh2/Isw) untouched, which is an
+artefact of the fit (eq. 5.7 turns the measured frequency into a stiffness for the nominal
+inertia), not a property of a heavier wheel. So ``Isw * s`` comes with ``fn_zero_force / sqrt(s)``.
+
+The metric is the first-order (wheel-order) SW acceleration over the second half of each run;
+the "peak" is its largest value over the four speeds (the resonance level of the sweep).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .results_io import save_figure_atomic, write_text_atomic
+from .studies import DEFAULT_SYSTEM, REPO, THESIS_SPEEDS_MPH, Case
+from .sweep import Value, case_spec, run_specs, ssp_digest
+
+DEFAULT_OUT = REPO / "results" / "sensitivity"
+RESULTS_FILE = "sensitivity.json"
+
+
+def nominal_parameters(ssp: Path | str = DEFAULT_SYSTEM) -> dict[str, Value]:
+    """The SSV values of the system (``component.variable`` -> value)."""
+    from .studies import load
+
+    system = load(ssp)
+    return {k: v.value for k, v in system.parameters.items()}
+
+
+def _require(nominal: Mapping[str, Value], *names: str) -> None:
+    missing = [n for n in names if n not in nominal]
+    if missing:
+        raise KeyError(f"the SSP's parameter set has no {', '.join(missing)}")
+
+
+@dataclass(frozen=True)
+class Factor:
+    """A named multiplicative change of one physical property, as parameter overrides."""
+
+    name: str
+    label: str
+    delta: float  # the +- fraction of the study
+    thesis: str  # the thesis's conclusion (Ch. 7)
+    overrides: Callable[[Mapping[str, Value], float], dict[str, Value]]
+
+
+def _direct(variable: str) -> Callable[[Mapping[str, Value], float], dict[str, Value]]:
+    def overrides(nominal: Mapping[str, Value], scale: float) -> dict[str, Value]:
+        _require(nominal, variable)
+        return {variable: float(nominal[variable]) * scale}
+
+    return overrides
+
+
+def _empirical(nominal: Mapping[str, Value]) -> bool:
+    return int(nominal.get("steering.friction_model", 0)) == 0
+
+
+def _friction_stiffness(nominal: Mapping[str, Value], scale: float) -> dict[str, Value]:
+    if _empirical(nominal):
+        _require(nominal, "steering.fn_zero_force")
+        return {"steering.fn_zero_force": float(nominal["steering.fn_zero_force"]) * math.sqrt(scale)}
+    _require(nominal, "steering.Kmesh2")
+    return {"steering.Kmesh2": float(nominal["steering.Kmesh2"]) * scale}
+
+
+def _inertia(nominal: Mapping[str, Value], scale: float) -> dict[str, Value]:
+    _require(nominal, "steering.Isw")
+    values: dict[str, Value] = {"steering.Isw": float(nominal["steering.Isw"]) * scale}
+    if _empirical(nominal):  # hold Kmesh2 = (2 pi f_n)^2 Isw at its nominal value
+        _require(nominal, "steering.fn_zero_force")
+        values["steering.fn_zero_force"] = float(nominal["steering.fn_zero_force"]) / math.sqrt(scale)
+    return values
+
+
+FACTORS: dict[str, Factor] = {
+    f.name: f
+    for f in (
+        Factor(
+            "steering.Cb2",
+            "column damping Cb2",
+            0.50,
+            "matters only near the 75 mph critical speed (light nominal damping)",
+            _direct("steering.Cb2"),
+        ),
+        Factor(
+            "steering.Isw",
+            "SW inertia Isw",
+            0.25,
+            "noticeable: shifts the resonant frequency (speed)",
+            _inertia,
+        ),
+        Factor(
+            "friction_stiffness",
+            "compliant-friction stiffness Kmesh2",
+            0.20,
+            "significant: modifies the resonant frequency through the amount of sticking",
+            _friction_stiffness,
+        ),
+        Factor(
+            "steering.Ktbar",
+            "torsion bar Ktbar",
+            0.20,
+            "relatively small despite the large change",
+            _direct("steering.Ktbar"),
+        ),
+    )
+}
+
+
+def factor_overrides(name: str, nominal: Mapping[str, Value], scale: float) -> dict[str, Value]:
+    """Parameter overrides for ``scale`` x the property ``name``: a FACTORS key or any
+    ``component.variable`` of the parameter set (scaled directly)."""
+    if name in FACTORS:
+        return FACTORS[name].overrides(nominal, scale)
+    return _direct(name)(nominal, scale)
+
+
+def combined_overrides(nominal: Mapping[str, Value], scales: Mapping[str, float]) -> dict[str, Value]:
+    """Overrides for several factors at once. Factors that touch the same parameter multiply
+    (e.g. Isw and the friction stiffness both act on ``fn_zero_force`` with model 0)."""
+    values: dict[str, Value] = {}
+    for name, scale in scales.items():
+        for key, value in factor_overrides(name, nominal, scale).items():
+            if key in values:
+                values[key] = float(values[key]) * float(value) / float(nominal[key])
+            else:
+                values[key] = value
+    return values
+
+
+def run_sensitivity(
+    out_dir: Path = DEFAULT_OUT,
+    speeds_mph: Sequence[float] = THESIS_SPEEDS_MPH,
+    imbalance_g: float = 28.0,
+    duration: float = 4.0,
+    step: float = 1e-3,
+    factors: Sequence[str] = tuple(FACTORS),
+    ssp: Path | str = DEFAULT_SYSTEM,
+    client: Any | None = None,
+    cache_dir: Path | None = None,
+    progress: bool = True,
+    plots: bool = True,
+) -> dict[str, Any]:
+    """Run nominal, low and high of every factor at every speed; write the JSON, the figures
+    and ``sensitivity.md`` into ``out_dir``; return the results (see :func:`sensitivity_section`)."""
+    started = time.perf_counter()
+    nominal = nominal_parameters(ssp)
+    digest = ssp_digest(ssp)
+    variants: list[tuple[str, str, float, dict[str, Value]]] = [("nominal", "nominal", 1.0, {})]
+    for name in factors:
+        delta = FACTORS[name].delta
+        for side, scale in (("low", 1.0 - delta), ("high", 1.0 + delta)):
+            variants.append((name, side, scale, factor_overrides(name, nominal, scale)))
+    specs = []
+    for _, _, _, overrides in variants:
+        for v in speeds_mph:
+            case = Case(v, imbalance_g, duration, step, extra=tuple(sorted(overrides.items())))
+            specs.append(case_spec(case, ssp, digest))
+    records = run_specs(specs, cache_dir or out_dir / "cache", client, progress, "sensitivity")
+    results: dict[str, Any] = {
+        "speeds_mph": list(speeds_mph),
+        "imbalance_g": imbalance_g,
+        "duration_s": duration,
+        "step_s": step,
+        "friction_model": int(nominal.get("steering.friction_model", 0)),
+        "variants": [],
+    }
+    for i, (name, side, scale, overrides) in enumerate(variants):
+        runs = records[i * len(speeds_mph) : (i + 1) * len(speeds_mph)]
+        results["variants"].append(
+            {
+                "factor": name,
+                "side": side,
+                "scale": scale,
+                "overrides": overrides,
+                "sw_acc_deg_s2": [_metric(r, "sw_acc_deg_s2") for r in runs],
+                "tie_rod_force_lbf": [_metric(r, "tie_rod_force_lbf") for r in runs],
+                "psd": [r.get("psd") for r in runs],
+            }
+        )
+    results["wall_s"] = time.perf_counter() - started
+    results["computed"] = sum(not r["cached"] for r in records)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out_dir / RESULTS_FILE, json.dumps(results))
+    if plots:
+        for name in factors:
+            plot_psd_overlay(results, name, out_dir / f"psd_{_slug(name)}.png")
+        plot_tornado(results, out_dir / "tornado.png")
+    write_text_atomic(out_dir / "sensitivity.md", "# Sensitivity study\n\n" + sensitivity_section(results))
+    return results
+
+
+def _metric(record: Mapping[str, Any], name: str) -> float:
+    if record["status"] != "complete":
+        return math.nan
+    return float(record["summary"][name])
+
+
+def _slug(name: str) -> str:
+    return name.replace("steering.", "").replace(".", "_")
+
+
+def load_results(out_dir: Path = DEFAULT_OUT) -> dict[str, Any]:
+    return json.loads((out_dir / RESULTS_FILE).read_text())
+
+
+def _variant(results: Mapping[str, Any], factor: str, side: str) -> Mapping[str, Any]:
+    return next(v for v in results["variants"] if v["factor"] == factor and v["side"] == side)
+
+
+def effects(results: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Per factor: % change of the peak (max over speeds) SW acceleration for low and high, the
+    % change at each speed, and the speed of the peak; sorted by the largest |peak change|."""
+    speeds = results["speeds_mph"]
+    base = np.asarray(_variant(results, "nominal", "nominal")["sw_acc_deg_s2"])
+    base_peak = float(np.nanmax(base))
+    rows = []
+    for factor in dict.fromkeys(v["factor"] for v in results["variants"] if v["factor"] != "nominal"):
+        row: dict[str, Any] = {"factor": factor}
+        for side in ("low", "high"):
+            variant = _variant(results, factor, side)
+            values = np.asarray(variant["sw_acc_deg_s2"])
+            row[f"{side}_scale"] = variant["scale"]
+            row[f"{side}_peak_change_pct"] = 100.0 * (float(np.nanmax(values)) / base_peak - 1.0)
+            row[f"{side}_change_pct"] = (100.0 * (values / base - 1.0)).tolist()
+            row[f"{side}_peak_speed_mph"] = float(speeds[int(np.nanargmax(values))])
+            row[f"{side}_sw_acc"] = values.tolist()
+        row["max_peak_change_pct"] = max(abs(row["low_peak_change_pct"]), abs(row["high_peak_change_pct"]))
+        per_speed = np.abs(np.asarray([row["low_change_pct"], row["high_change_pct"]])).max(axis=0)
+        row["max_speed_change_pct"] = float(np.nanmax(per_speed))
+        row["speed_of_max_change_mph"] = float(speeds[int(np.nanargmax(per_speed))])
+        rows.append(row)
+    rows.sort(key=lambda r: -r["max_peak_change_pct"])
+    return rows
+
+
+def sensitivity_section(results: Mapping[str, Any], image_prefix: str = "") -> str:
+    """Markdown section: the ranking of the factors beside the thesis's Ch. 7 conclusions.
+
+    ``results``: what :func:`run_sensitivity` returns or :func:`load_results` reads.
+    ``image_prefix``: path from the including document to the figures, e.g. ``"sensitivity/"``
+    for results/REPORT.md."""
+    speeds = results["speeds_mph"]
+    base = _variant(results, "nominal", "nominal")["sw_acc_deg_s2"]
+    ranked = effects(results)
+    model = results.get("friction_model", 0)
+    lines = [
+        f"## Parameter sensitivity (thesis Figs. 7.7-7.10), {results['imbalance_g']:g} g at"
+        f" {', '.join(f'{v:g}' for v in speeds)} mph",
+        "",
+        f"Each run: {results['duration_s']:g} s at a {results['step_s'] * 1e3:g} ms step, first-order SW"
+        " acceleration over the second half. *Peak* = largest value over the speeds. Nominal:"
+        f" {', '.join(f'{a:.0f}' for a in base)} deg/s2. Compliant-friction stiffness = the column"
+        " friction spring Kmesh2"
+        + (
+            " (friction_model 0: scaled through fn_zero_force, Kmesh2 proportional to its square);"
+            if model == 0
+            else " (friction_model 1: Kmesh2 scaled);"
+        )
+        + " the inertia factor holds Kmesh2 (see `nibble/sensitivity.py`).",
+        "",
+        "| rank | factor | change | peak SW acc. change low / high | largest change at one speed"
+        " | peak at [mph] low / nominal / high | thesis (Ch. 7) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    base_peak_speed = speeds[int(np.nanargmax(base))]
+    for rank, row in enumerate(ranked, 1):
+        factor = FACTORS.get(row["factor"])
+        label = factor.label if factor else row["factor"]
+        thesis = factor.thesis if factor else "-"
+        delta = f"+-{(1 - row['low_scale']) * 100:.0f} %"
+        lines.append(
+            f"| {rank} | {label} | {delta} | {row['low_peak_change_pct']:+.1f} % /"
+            f" {row['high_peak_change_pct']:+.1f} % | {row['max_speed_change_pct']:.1f} % at"
+            f" {row['speed_of_max_change_mph']:g} mph | {row['low_peak_speed_mph']:g} /"
+            f" {base_peak_speed:g} / {row['high_peak_speed_mph']:g} | {thesis} |"
+        )
+    lines += [
+        "",
+        "Change of the first-order SW acceleration at each speed [%] (low / high):",
+        "",
+        "| factor | " + " | ".join(f"{v:g} mph" for v in speeds) + " |",
+        "|---|" + "---|" * len(speeds),
+    ]
+    for row in ranked:
+        factor = FACTORS.get(row["factor"])
+        cells = [
+            f"{lo:+.1f} / {hi:+.1f}"
+            for lo, hi in zip(row["low_change_pct"], row["high_change_pct"], strict=True)
+        ]
+        lines.append(f"| {factor.label if factor else row['factor']} | " + " | ".join(cells) + " |")
+    order = " > ".join(
+        (FACTORS[r["factor"]].label if r["factor"] in FACTORS else r["factor"]) for r in ranked
+    )
+    lines += [
+        "",
+        f"Ranking by the change of the peak: {order}. The thesis ranks SW inertia and compliant"
+        " friction first, column damping as relevant only near 75 mph (its critical speed), and the"
+        " torsion bar as small.",
+        "",
+        *[_where(row, base_peak_speed) for row in ranked],
+        "",
+        f"![tornado]({image_prefix}tornado.png)",
+        "",
+        *[f"![PSD {_slug(r['factor'])}]({image_prefix}psd_{_slug(r['factor'])}.png)" for r in ranked],
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _where(row: Mapping[str, Any], peak_speed: float) -> str:
+    factor = FACTORS.get(row["factor"])
+    label = factor.label if factor else row["factor"]
+    speed = row["speed_of_max_change_mph"]
+    at = "the nominal model's peak (its critical speed)" if speed == peak_speed else "off the nominal peak"
+    shift = (
+        f"; the peak moves to {row['low_peak_speed_mph']:g} / {row['high_peak_speed_mph']:g} mph (low / high)"
+        if peak_speed != row["low_peak_speed_mph"] or peak_speed != row["high_peak_speed_mph"]
+        else ""
+    )
+    return f"- {label}: acts most at {speed:g} mph, {at}{shift}."
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_psd_overlay(results: Mapping[str, Any], factor: str, path: Path) -> None:
+    """PSD of the SW acceleration at each speed, low / nominal / high (thesis Figs. 7.7-7.10)."""
+    plt = _plt()
+    speeds = results["speeds_mph"]
+    rows = max(1, math.ceil(len(speeds) / 2))
+    fig, axes = plt.subplots(rows, 2, figsize=(10, 1.5 + 2.6 * rows), sharex=True, sharey=True, squeeze=False)
+    for ax in axes.flat[len(speeds) :]:
+        ax.set_visible(False)
+    curves = [
+        ("low", _variant(results, factor, "low"), "C0"),
+        ("nominal", _variant(results, "nominal", "nominal"), "k"),
+        ("high", _variant(results, factor, "high"), "C3"),
+    ]
+    for i, (ax, v) in enumerate(zip(axes.flat, speeds, strict=False)):
+        for side, variant, colour in curves:
+            psd = variant["psd"][i]
+            if psd is None:
+                continue
+            level = 10.0 * np.log10(np.maximum(np.asarray(psd["sw_acc_psd"]), 1e-12))
+            label = f"{side} (x{variant['scale']:g})" if side != "nominal" else side
+            ax.plot(psd["frequency_hz"], level, color=colour, lw=1.0, label=label)
+        ax.set_title(f"{v:g} mph", fontsize=9)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("frequency [Hz]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("PSD [dB re 1 (deg/s²)²/Hz]")
+    axes.flat[0].legend(fontsize=8)
+    label = FACTORS[factor].label if factor in FACTORS else factor
+    fig.suptitle(f"SW acceleration PSD, {label} varied, {results['imbalance_g']:g} g", fontsize=10)
+    save_figure_atomic(fig, path)
+    plt.close(fig)
+
+
+def plot_tornado(results: Mapping[str, Any], path: Path) -> None:
+    plt = _plt()
+    ranked = effects(results)[::-1]  # largest on top
+    fig, ax = plt.subplots(figsize=(8, 0.8 + 0.7 * len(ranked)))
+    y = np.arange(len(ranked))
+    low = [r["low_peak_change_pct"] for r in ranked]
+    high = [r["high_peak_change_pct"] for r in ranked]
+    ax.barh(y, low, color="C0", label="low")
+    ax.barh(y, high, color="C3", alpha=0.7, label="high")
+    names = []
+    for r in ranked:
+        factor = FACTORS.get(r["factor"])
+        names.append(f"{factor.label if factor else r['factor']} +-{(1 - r['low_scale']) * 100:.0f} %")
+    ax.set_yticks(y, names, fontsize=8)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel("change of the peak first-order SW acceleration over the speeds [%]")
+    ax.set_title(f"Sensitivity, {results['imbalance_g']:g} g, {min(results['speeds_mph']):g}-"
+                 f"{max(results['speeds_mph']):g} mph", fontsize=10)  # fmt: skip
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="x")
+    save_figure_atomic(fig, path)
+    plt.close(fig)
