@@ -138,7 +138,6 @@ class Execution:
         self.time: float | None = None
         self._terminated = False
         self._log_limit = log_limit
-        self._plans: dict[int, tuple[list[Variable], int, list[tuple[str, list[int], list[int]]]]] = {}
 
     # --- life cycle ---------------------------------------------------------------------------
 
@@ -252,39 +251,34 @@ class Execution:
         "String": "getString",
     }
 
-    def _plan(self, variables: list[Variable]) -> list[tuple[str, list[int], list[int]]]:
-        """[(FMI type, value references, positions)] for ``variables``, cached per list.
-
-        Callers pass the same lists every step (a component's links, its recorded variables), so
-        grouping by type once per list instead of once per call saves most of the master's own
-        per-step work. The cache holds the list itself, so a recycled id cannot alias.
-        """
-        cached = self._plans.get(id(variables))
-        if cached is not None and cached[0] is variables and len(variables) == cached[1]:
-            return cached[2]
-        by_type: dict[str, tuple[list[int], list[int]]] = {}
+    def _by_type(self, variables: list[Variable]) -> list[tuple[str, list[int], list[int]]]:
+        """[(FMI type, value references, positions)]; one group when all are Real (the usual case)."""
+        if all(v.type == "Real" for v in variables):
+            return [("Real", [v.value_reference for v in variables], list(range(len(variables))))]
+        groups: dict[str, tuple[list[int], list[int]]] = {}
         for index, variable in enumerate(variables):
-            vrs, positions = by_type.setdefault(variable.type, ([], []))
+            vrs, positions = groups.setdefault(variable.type, ([], []))
             vrs.append(variable.value_reference)
             positions.append(index)
-        plan = [(type_name, vrs, positions) for type_name, (vrs, positions) in by_type.items()]
-        self._plans[id(variables)] = (variables, len(variables), plan)
-        return plan
+        return [(type_name, vrs, positions) for type_name, (vrs, positions) in groups.items()]
 
     def set_values(self, instance: Instance, variables: list[Variable], values: list[Any]) -> None:
-        for type_name, vrs, positions in self._plan(variables):
+        for type_name, vrs, positions in self._by_type(variables):
             setter = getattr(instance.fmu, self._SETTERS[type_name])
             vals = values if len(positions) == len(values) else [values[i] for i in positions]
             self._call(instance, f"fmi2Set{type_name}", setter, vrs, vals)
 
     def get_values(self, instance: Instance, variables: list[Variable]) -> list[Any]:
-        plan = self._plan(variables)
-        if len(plan) == 1:  # one FMI type: the values come back in order
-            type_name, vrs, _ = plan[0]
-            getter = getattr(instance.fmu, self._GETTERS[type_name])
-            return list(self._call(instance, f"fmi2Get{type_name}", getter, vrs))
+        groups = self._by_type(variables)
+        if len(groups) == 1:  # one FMI type: the values come back in order
+            type_name, vrs, _ = groups[0]
+            return list(
+                self._call(
+                    instance, f"fmi2Get{type_name}", getattr(instance.fmu, self._GETTERS[type_name]), vrs
+                )
+            )
         values: list[Any] = [None] * len(variables)
-        for type_name, vrs, positions in plan:
+        for type_name, vrs, positions in groups:
             getter = getattr(instance.fmu, self._GETTERS[type_name])
             for position, value in zip(
                 positions, self._call(instance, f"fmi2Get{type_name}", getter, vrs), strict=True
