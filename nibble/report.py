@@ -129,6 +129,9 @@ def convergence_figure(reference: NibbleSummary, rows: list[dict], path: Path) -
             errors = [max(r["sw_acc_error"], 1e-6) * 100 for r in ok]
             ax.loglog([r["step_s"] * 1e3 for r in ok], errors, "o-", label=" + ".join(scheme))
     ax.axhline(1.0, color="k", lw=0.8, ls="--", label="1 %")
+    steps_ms = sorted({r["step_s"] * 1e3 for r in rows})
+    ax.set_xticks(steps_ms, [f"{v:g}" for v in steps_ms])
+    ax.minorticks_off()
     ax.set_xlabel("communication step [ms]")
     ax.set_ylabel("first-order SW acc. error vs monolithic [%]")
     ax.set_title(f"Convergence (reference {reference.sw_acc_deg_s2:.0f} deg/s²)")
