@@ -59,6 +59,7 @@ import math
 import numpy as np
 
 from ..common.errors import InvalidValueError
+from ..common.roles import TIRE_INPUTS, TIRE_OUTPUTS
 from ..common.unit import Inputs, UnitModel
 from ..common.variables import Param, Signal, non_negative, positive
 
@@ -141,24 +142,8 @@ class PlaybackTireModel(UnitModel):
         "road-wheel measurements, speed-scaled, plus rigid-tire imbalance, run-out and radial rate."
     )
     PARAMETERS = _parameters()
-    INPUTS = (
-        Signal("speed", "m/s", "vehicle speed (>= 0); the spin rate is speed / R", 33.528),
-        Signal("x_hub", "m", "wheel-centre displacement, forward (not used)"),
-        Signal("z_hub", "m", "wheel-centre displacement, up"),
-        Signal("vx_hub", "m/s", "wheel-centre velocity, forward (not used)"),
-        Signal("vz_hub", "m/s", "wheel-centre velocity, up"),
-        Signal("ax_hub", "m/s2", "wheel-centre acceleration, forward"),
-        Signal("az_hub", "m/s2", "wheel-centre acceleration, up"),
-        Signal("toe", "rad", "knuckle rotation about +Z (steer left positive)"),
-        Signal("toe_rate", "rad/s", "toe rate (not used)"),
-    )
-    OUTPUTS = (
-        Signal("Fx_hub", "N", "force of the wheel on the spindle, forward"),
-        Signal("Fz_hub", "N", "force of the wheel on the spindle, up, including Fz_static", 6500.0),
-        Signal("Fy_contact", "N", "lateral road force on the tire at the contact patch, +Y = left"),
-        Signal("wheel_angle", "rad", "wheel spin angle about +Y, forward rolling positive"),
-        Signal("spin_rate", "rad/s", "wheel spin rate speed / R", 33.528 / 0.38195),
-    )
+    INPUTS = TIRE_INPUTS
+    OUTPUTS = TIRE_OUTPUTS
     STATES = (Signal("wheel_angle", "rad", "wheel spin angle, integral of speed / R"),)
     DEFAULT_STEP = 1e-3
     DEFAULT_STOP = 1.0

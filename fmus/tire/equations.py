@@ -69,6 +69,7 @@ import numpy as np
 
 from ..common.errors import InvalidValueError
 from ..common.integrate import advance
+from ..common.roles import TIRE_INPUTS, TIRE_OUTPUTS
 from ..common.unit import Inputs, UnitModel
 from ..common.variables import Param, Signal, non_negative, positive
 from . import generated as gen
@@ -160,23 +161,9 @@ class TireModel(UnitModel):
         "variation."
     )
     PARAMETERS = _parameters()
-    INPUTS = (
-        Signal("speed", "m/s", "vehicle speed (>= 0); the mean spin is speed / R", 33.528),
-        Signal("x_hub", "m", "wheel-centre displacement, forward"),
-        Signal("z_hub", "m", "wheel-centre displacement, up"),
-        Signal("vx_hub", "m/s", "wheel-centre velocity, forward"),
-        Signal("vz_hub", "m/s", "wheel-centre velocity, up"),
-        Signal("ax_hub", "m/s2", "wheel-centre acceleration, forward"),
-        Signal("az_hub", "m/s2", "wheel-centre acceleration, up"),
-        Signal("toe", "rad", "knuckle rotation about +Z (steer left positive)"),
-        Signal("toe_rate", "rad/s", "toe rate"),
-    )
+    INPUTS = TIRE_INPUTS
     OUTPUTS = (
-        Signal("Fx_hub", "N", "force of the wheel on the spindle, forward"),
-        Signal("Fz_hub", "N", "force of the wheel on the spindle, up, including Fz_static", 6500.0),
-        Signal("Fy_contact", "N", "lateral road force on the tire at the contact patch, +Y = left"),
-        Signal("wheel_angle", "rad", "wheel (hub) spin angle about +Y, forward rolling positive"),
-        Signal("spin_rate", "rad/s", "wheel (hub) spin rate", 33.528 / 0.38195),
+        *TIRE_OUTPUTS,
         Signal("u_x", "m", "tangential sidewall deflection (ring centre ahead of the hub)"),
         Signal("Fx_sidewall", "N", "tangential sidewall force on the hub"),
         Signal("Fz_sidewall", "N", "radial sidewall force on the hub (with the static load)", 6500.0),

@@ -1,0 +1,29 @@
+"""Signals of the tire role of the interface contract (docs/CONTRACT.md), declared once.
+
+Every tire implementation (the rigid-ring ``Tire``, the ``PlaybackTire``) takes the same inputs
+and gives the same contract outputs; each adds its own internal outputs after these.
+"""
+
+from __future__ import annotations
+
+from .variables import Signal
+
+TIRE_INPUTS = (
+    Signal("speed", "m/s", "vehicle speed (>= 0); the mean spin is speed / R", 33.528),
+    Signal("x_hub", "m", "wheel-centre displacement, forward"),
+    Signal("z_hub", "m", "wheel-centre displacement, up"),
+    Signal("vx_hub", "m/s", "wheel-centre velocity, forward"),
+    Signal("vz_hub", "m/s", "wheel-centre velocity, up"),
+    Signal("ax_hub", "m/s2", "wheel-centre acceleration, forward"),
+    Signal("az_hub", "m/s2", "wheel-centre acceleration, up"),
+    Signal("toe", "rad", "knuckle rotation about +Z (steer left positive)"),
+    Signal("toe_rate", "rad/s", "toe rate"),
+)
+
+TIRE_OUTPUTS = (
+    Signal("Fx_hub", "N", "force of the wheel on the spindle, forward"),
+    Signal("Fz_hub", "N", "force of the wheel on the spindle, up, including Fz_static", 6500.0),
+    Signal("Fy_contact", "N", "lateral road force on the tire at the contact patch, +Y = left"),
+    Signal("wheel_angle", "rad", "wheel (hub) spin angle about +Y, forward rolling positive"),
+    Signal("spin_rate", "rad/s", "wheel (hub) spin rate", 33.528 / 0.38195),
+)
