@@ -23,8 +23,8 @@ from pathlib import Path
 
 from fmus.common.slave import UnitSlave
 from fmus.common.unit import UnitModel
+from master.units import base_unit
 
-from .fmi_units import base_exponents
 from .results_io import atomic_path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -151,7 +151,7 @@ _CHILD_ORDER = (
 def _unit_definitions(units: set[str]) -> ET.Element:
     definitions = ET.Element("UnitDefinitions")
     for name in sorted(units):
-        exponents, factor = base_exponents(name)
+        exponents, factor = base_unit(name)
         unit = ET.SubElement(definitions, "Unit", name=name)
         base = ET.SubElement(unit, "BaseUnit", {k: str(v) for k, v in exponents.items()})
         if factor != 1.0:

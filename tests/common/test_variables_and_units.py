@@ -7,7 +7,7 @@ import pytest
 
 from fmus.common.errors import InvalidValueError
 from fmus.common.variables import Param, non_negative, positive, resolve_parameters
-from nibble.fmi_units import base_exponents
+from master.units import base_unit
 
 SPECS = (
     positive("Isw", 0.06, "kg.m2", "steering-wheel inertia"),
@@ -50,14 +50,14 @@ def test_invalid_values_name_variable_and_limit(overrides, name, limit):
     ],
 )
 def test_unit_strings_to_base_units(unit, exponents, factor):
-    got, got_factor = base_exponents(unit)
+    got, got_factor = base_unit(unit)
     assert got == exponents
     assert got_factor == pytest.approx(factor)
 
 
 def test_unknown_unit_symbol_is_an_error():
     with pytest.raises(ValueError, match="furlong"):
-        base_exponents("furlong/s")
+        base_unit("furlong/s")
 
 
 def test_model_description_completion_adds_units_limits_and_initial_unknowns():
