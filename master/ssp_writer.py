@@ -17,7 +17,6 @@ Typical use::
 
 from __future__ import annotations
 
-import re
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Iterable, Mapping
@@ -36,58 +35,12 @@ from .ssp import (
     DefaultExperiment,
     ParameterValue,
 )
+from .units import BASE_UNITS, base_unit
 
 ET.register_namespace("ssd", SSD_NS)
 ET.register_namespace("ssc", SSC_NS)
 ET.register_namespace("ssv", SSV_NS)
 ET.register_namespace("nibble", NIBBLE_NS)
-
-BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-
-# Symbol -> (SI base-unit exponents, factor).
-UNIT_SYMBOLS: dict[str, tuple[dict[str, int], float]] = {
-    "kg": ({"kg": 1}, 1.0),
-    "g": ({"kg": 1}, 1e-3),
-    "m": ({"m": 1}, 1.0),
-    "mm": ({"m": 1}, 1e-3),
-    "s": ({"s": 1}, 1.0),
-    "A": ({"A": 1}, 1.0),
-    "K": ({"K": 1}, 1.0),
-    "mol": ({"mol": 1}, 1.0),
-    "cd": ({"cd": 1}, 1.0),
-    "rad": ({"rad": 1}, 1.0),
-    "deg": ({"rad": 1}, 3.141592653589793 / 180.0),
-    "ms": ({"s": 1}, 1e-3),
-    "mrad": ({"rad": 1}, 1e-3),
-    "rpm": ({"rad": 1, "s": -1}, 2.0 * 3.141592653589793 / 60.0),
-    "N": ({"kg": 1, "m": 1, "s": -2}, 1.0),
-    "kN": ({"kg": 1, "m": 1, "s": -2}, 1e3),
-    "Pa": ({"kg": 1, "m": -1, "s": -2}, 1.0),
-    "J": ({"kg": 1, "m": 2, "s": -2}, 1.0),
-    "W": ({"kg": 1, "m": 2, "s": -3}, 1.0),
-    "Hz": ({"s": -1}, 1.0),
-    "1": ({}, 1.0),
-}
-
-_TOKEN = re.compile(r"^([A-Za-z]+|1)(-?\d+)?$")
-
-
-def base_unit(unit: str) -> tuple[dict[str, int], float]:
-    """SI base-unit exponents and factor of an FMI-style unit string ('N.m/rad' -> kg m2 s-2 rad-1)."""
-    exponents: dict[str, int] = {}
-    factor = 1.0
-    for index, part in enumerate(unit.split("/")):
-        sign = 1 if index == 0 else -1
-        for token in part.split("."):
-            match = _TOKEN.match(token)
-            if not match or match.group(1) not in UNIT_SYMBOLS:
-                raise ValueError(f"unit '{unit}': cannot interpret '{token}' (known: {sorted(UNIT_SYMBOLS)})")
-            power = sign * int(match.group(2) or 1)
-            symbol_exponents, symbol_factor = UNIT_SYMBOLS[match.group(1)]
-            factor *= symbol_factor**power
-            for base, exponent in symbol_exponents.items():
-                exponents[base] = exponents.get(base, 0) + exponent * power
-    return {b: e for b, e in exponents.items() if e != 0}, factor
 
 
 def _q(ns: str, tag: str) -> str:
@@ -266,12 +219,10 @@ def connectors_from_fmu(fmu: Path, causalities: Iterable[str] = ("input", "outpu
     ]
 
 
-def validate_ssd_schema(path: Path) -> None:
-    """Validate an SSD against the SSP 1.0 XSD that FMPy ships (requires lxml, which FMPy needs).
-
-    Raises ValueError with the schema's messages. The document is read with master's safe
-    parser first (no DTD/entities).
-    """
+def _validate_schema(path: Path, xsd: str) -> None:
+    """Validate a document against one of the SSP 1.0 XSDs that FMPy ships (requires lxml,
+    which FMPy needs). Raises ValueError with the schema's messages. The document is read with
+    master's safe parser first (no DTD/entities)."""
     from fmpy.ssp.ssd import validate_tree
     from lxml import etree
 
@@ -280,27 +231,16 @@ def validate_ssd_schema(path: Path) -> None:
     data = Path(path).read_bytes()
     parse_xml(data, str(path))
     try:
-        validate_tree(
-            etree.fromstring(data, etree.XMLParser(resolve_entities=False, no_network=True)),
-            "SystemStructureDescription.xsd",
-        )
+        validate_tree(etree.fromstring(data, etree.XMLParser(resolve_entities=False, no_network=True)), xsd)
     except Exception as e:
         raise ValueError(str(e)) from e
+
+
+def validate_ssd_schema(path: Path) -> None:
+    """Validate an SSD against the SSP 1.0 SystemStructureDescription XSD."""
+    _validate_schema(path, "SystemStructureDescription.xsd")
 
 
 def validate_ssv_schema(path: Path) -> None:
-    """Validate a ``.ssv`` against the SSP 1.0 ParameterValues XSD that FMPy ships."""
-    from fmpy.ssp.ssd import validate_tree
-    from lxml import etree
-
-    from .safety import parse_xml
-
-    data = Path(path).read_bytes()
-    parse_xml(data, str(path))
-    try:
-        validate_tree(
-            etree.fromstring(data, etree.XMLParser(resolve_entities=False, no_network=True)),
-            "SystemStructureParameterValues.xsd",
-        )
-    except Exception as e:
-        raise ValueError(str(e)) from e
+    """Validate a ``.ssv`` against the SSP 1.0 ParameterValues XSD."""
+    _validate_schema(path, "SystemStructureParameterValues.xsd")
