@@ -3,10 +3,11 @@
 Both parameter sets side by side with the measurements and the thesis's model (``validation``),
 the departures of f150 with their measured effects and what drives the tie-rod force
 (``drivers``), the 400 deg/s2 crossing and the stability grid (``grid``), the communication-step
-convergence (``convergence``), then the sections of the studies that run from their own commands
-(sweep, sensitivity, calibration) when their results exist. Every acceptance figure of issue 11 is
-listed as met or missed. Runs go through the sweep's run cache (``out/report_cache``) and, with a
-Dask client, in parallel. A long study: it runs from its own command, not from the test suite.
+convergence (``convergence``), the thesis set at the thesis's 4 ms step (``thesis_step``), then
+the sections of the studies that run from their own commands (sweep, sensitivity, calibration)
+when their results exist. Every acceptance figure of issue 11 is listed as met or missed. Runs
+go through the sweep's run cache (``out/report_cache``) and, with a Dask client, in parallel. A
+long study: it runs from its own command, not from the test suite.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from .drivers import departures_section, drivers_section
 from .figures import integrated_case_figures
 from .grid import stability_section, threshold_section
 from .runs import Runner
+from .thesis_step import thesis_step_section
 from .validation import (
     acceptance_section,
     crossing_acceptance,
@@ -156,5 +158,10 @@ def _sections(
     # 7. Convergence, 28 g at 75 mph.
     case = dataclasses.replace(runner.case(convergence_set, 75.0, 28.0), step=None)
     sections.append(convergence_section(runner.system, case, out, quick, runner.step, native))
+
+    # 8. The thesis set at the thesis's 4 ms step.
+    text, items = thesis_step_section(runner, thesis_30)
+    sections.append(text)
+    acceptance += items
     sections += study_sections(out)
     return sections, acceptance

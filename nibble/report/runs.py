@@ -41,11 +41,15 @@ class Runner:
         )
         return resolve(case, self.system)
 
+    def records(self, cases: Sequence[Case], description: str = "report runs") -> list[dict[str, Any]]:
+        """The runs' records as they are (status, message, summary), failures included."""
+        specs = [case_spec(c, self.ssp, self.digest) for c in cases]
+        return run_specs(specs, self.cache_dir, self.client, self.progress, description, self.should_stop)
+
     def summaries(
         self, cases: Sequence[Case], description: str = "report runs"
     ) -> list[NibbleSummary | None]:
-        specs = [case_spec(c, self.ssp, self.digest) for c in cases]
-        records = run_specs(specs, self.cache_dir, self.client, self.progress, description, self.should_stop)
+        records = self.records(cases, description)
         out: list[NibbleSummary | None] = []
         for case, record in zip(cases, records, strict=True):
             if record["status"] == "complete":

@@ -1,0 +1,113 @@
+"""The thesis set at the thesis's 250 Hz communication step (4 ms), 30 g at 70 mph.
+
+Issue 11 asks that the thesis set run there without silently diverging. Each coupling scheme
+the master offers runs the case at 4 ms; the outcome is put beside the default-step run:
+
+* loud: the run stops with a named divergence or failure, or completes but its own energy
+  monitor marks it inaccurate (the user is told);
+* silent: the run says ``complete`` but its first-order amplitudes are more than 35 % (the
+  acceptance band of the thesis set) from the default-step run, or it is unstable;
+* runs: ``complete`` and within 35 % of the default-step run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+from ..nvh import NibbleSummary
+from .runs import Runner
+
+THESIS_STEP_S = 0.004  # Ch. 6: 250 Hz
+BAND = 0.35  # the thesis set's +-35 % acceptance band (issue 11)
+
+#: (label, algorithm, extra parameters): the master's schemes, and the thesis's own one
+SCHEMES: tuple[tuple[str, str, tuple[tuple[str, bool], ...]], ...] = (
+    ("Gauss-Seidel (default)", "gauss-seidel", ()),
+    ("Jacobi", "jacobi", ()),
+    ("iterative", "iterative", ()),
+    ("Gauss-Seidel, hub held over the step (the thesis's scheme)", "gauss-seidel",
+     (("tire.hub_held_over_step", True),)),
+)  # fmt: skip
+
+_COMPARED = ("sw_acc_deg_s2", "tie_rod_force_lbf", "fx_hub_n", "fz_hub_n")
+
+
+def verdict(record: Mapping[str, Any], reference: NibbleSummary) -> tuple[str, str]:
+    """("runs" | "loud" | "silent", why) for the record of a 4 ms run against the default step's."""
+    status = record.get("status")
+    if status not in ("complete", "inaccurate"):
+        return "loud", f"{status}: {record.get('message', '')}".strip()
+    summary = NibbleSummary.from_dict(record["summary"])
+    off = [
+        f"{name} {getattr(summary, name) / getattr(reference, name):.2f}x"
+        for name in _COMPARED
+        if abs(getattr(summary, name) / getattr(reference, name) - 1.0) > BAND
+    ]
+    if status == "inaccurate":
+        return "loud", "inaccurate: " + record.get("message", "")
+    if off or not summary.stable:
+        return "silent", "complete, but " + (", ".join(off) if off else "unstable")
+    return "runs", "complete, within 35 % of the default step"
+
+
+def thesis_step_section(runner: Runner, reference: NibbleSummary | None) -> tuple[str, list]:
+    """Section 8 and its two acceptance items (no silent divergence; runs at 4 ms)."""
+    base = runner.case("Thesis", 70.0, 30.0)
+    cases = [
+        dataclasses.replace(base, step=THESIS_STEP_S, algorithm=algorithm, extra=base.extra + extra)
+        for _, algorithm, extra in SCHEMES
+    ]
+    records = runner.records(cases, "thesis set at 4 ms")
+    lines = [
+        "## 8. The thesis set at the thesis's 250 Hz step (30 g, 70 mph)",
+        "",
+        "Each coupling scheme at 4 ms beside the default-step run of section 1. *Loud*: the run"
+        " stops with a named divergence, or its energy monitor marks it inaccurate; *silent*: it"
+        " says complete but is more than 35 % off; *runs*: complete and within 35 %.",
+        "",
+        "| scheme | outcome | SW acc. [deg/s2] | tie rod [lbf] | Fx_hub [N] | Fz_hub [N]"
+        " | what the run says |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    if reference is None:
+        lines += ["", "The default-step run failed: nothing to compare with.", ""]
+        return "\n".join(lines), [
+            ("thesis set at 4 ms: no scheme diverges silently", False, "no default-step run"),
+            ("thesis set runs at 4 ms within 35 % of the default step", False, "no default-step run"),
+        ]
+    outcomes = []
+    for (label, _, _), record in zip(SCHEMES, records, strict=True):
+        kind, why = verdict(record, reference)
+        outcomes.append((label, kind))
+        lines.append(f"| {label} | {kind} | {_values(record)} | {_short(why)} |")
+    ref = " | ".join(f"{getattr(reference, n):.3g}" for n in _COMPARED)
+    lines += [f"| default step, Gauss-Seidel (section 1) | reference | {ref} | |", ""]
+    silent = [label for label, kind in outcomes if kind == "silent"]
+    running = [label for label, kind in outcomes if kind == "runs"]
+    items = [
+        (
+            "thesis set at 4 ms: no scheme diverges silently",
+            not silent,
+            "silent: " + ", ".join(silent) if silent else f"all {len(outcomes)} schemes loud or running",
+        ),
+        (
+            "thesis set runs at 4 ms within 35 % of the default step",
+            bool(running),
+            ", ".join(running) if running else "no scheme (each stops or is flagged inaccurate)",
+        ),
+    ]
+    return "\n".join(lines), items
+
+
+def _values(record: Mapping[str, Any]) -> str:
+    if "summary" not in record:
+        return " | ".join("-" for _ in _COMPARED)
+    s = NibbleSummary.from_dict(record["summary"])
+    return " | ".join(f"{getattr(s, n):.3g}" for n in _COMPARED)
+
+
+def _short(text: str, limit: int = 160) -> str:
+    text = " ".join(text.split()).replace("|", "/")
+    return text if len(text) <= limit else text[: limit - 3] + "..."
