@@ -50,8 +50,13 @@ FD_STEP_LN = 0.05  # forward-difference step of a factor, in ln(factor): 5 % (th
 
 def read_measured(path: Path | str) -> tuple[list[float], list[float]]:
     """``speed_mph, sw_acc_deg_s2`` rows of a CSV (``#`` lines are comments)."""
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(line for line in f if line.strip() and not line.lstrip().startswith("#")))
+    try:
+        with open(path, newline="") as f:
+            lines = [line for line in f if line.strip() and not line.lstrip().startswith("#")]
+    except (OSError, UnicodeDecodeError) as error:
+        reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
+        raise ValueError(f"the measured table {path} cannot be read: {reason}") from None
+    rows = list(csv.DictReader(lines))
     if not rows or not {"speed_mph", "sw_acc_deg_s2"} <= set(rows[0]):
         raise ValueError(f"{path}: needs the columns speed_mph, sw_acc_deg_s2")
     speeds = [float(r["speed_mph"]) for r in rows]
@@ -197,10 +202,12 @@ def calibrate(
     tolerance: float = 1e-3,
     diff_step: float | None = None,
     should_stop: Callable[[], str | None] | None = None,
+    on_start: Callable[[], None] | None = None,
 ) -> Calibration:
     """Fit ``unknowns`` (default: factors on ``parameters`` within ``bounds``) so the model's
     first-order SW acceleration on ``parameter_set`` matches the table; ``diff_step`` is the
-    forward-difference step in x (default: 5 % of a factor)."""
+    forward-difference step in x (default: 5 % of a factor). ``on_start`` is called once the
+    inputs are checked, before the first run."""
     from scipy.optimize import least_squares
 
     started = time.perf_counter()
@@ -217,6 +224,8 @@ def calibrate(
     bound = [(f"the calibration bound {u.at(x):g} of {u.name}", np.where(np.arange(len(x0)) == j, x, x0))
              for j, u in enumerate(unknowns) for x in (0.0, 1.0)]  # fmt: skip
     check_declared_limits(ssp, [(what, model.overrides(x)) for what, x in bound])  # the others at start
+    if on_start is not None:
+        on_start()
 
     def default_step(u: Unknown) -> float:
         return FD_STEP_LN / math.log(u.upper / u.lower) if u.kind == "factor" else 0.05
@@ -375,10 +384,14 @@ def plot_calibration(c: Calibration, path: Path) -> None:
 def run_calibration(
     out_dir: Path = DEFAULT_OUT, measured_csv: Path | str = MEASURED_28G, **options
 ) -> Calibration:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    invalidate(out_dir / f"calibration.{suffix}" for suffix in ("json", "png", "md"))  # an earlier fit's
+    """:func:`calibrate`, its record, figure and table written to ``out_dir``."""
+
+    def clear_earlier_fit() -> None:  # only once the inputs are valid: bad input loses nothing
+        out_dir.mkdir(parents=True, exist_ok=True)
+        invalidate(out_dir / f"calibration.{suffix}" for suffix in ("json", "png", "md"))
+
     options.setdefault("cache_dir", out_dir / "cache")
-    c = calibrate(measured_csv, **options)
+    c = calibrate(measured_csv, on_start=clear_earlier_fit, **options)
     record = {**asdict(c), "measured_name": Path(measured_csv).name}
     write_text_atomic(out_dir / "calibration.json", json.dumps(record, indent=1))
     plot_calibration(c, out_dir / "calibration.png")

@@ -109,6 +109,25 @@ def test_calibration_bounds_that_leave_a_parameters_declared_range_are_refused_b
         "it must be >= 0.000654",
     )
     assert not (out / "cache").exists() or not list((out / "cache").glob("*.json"))  # nothing computed
+    assert not out.exists()  # refused before the output folder was made
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--measured", "missing.csv"], "the measured table missing.csv cannot be read: No such file"),
+        (["--bounds", "1e-9:10"], "the calibration bound 1e-09 of friction_stiffness"),
+    ],
+)
+def test_a_refused_calibration_keeps_the_earlier_fit(cli, tmp_path, arguments, message):
+    out = tmp_path / "calibration"
+    out.mkdir()
+    earlier = {name: f"earlier fit {name}" for name in ("calibration.json", "calibration.md")}
+    for name, text in earlier.items():
+        (out / name).write_text(text)
+    done = cli("calibrate", *arguments, "--workers", "0", "--duration", "0.1", "--out", out, cwd=tmp_path)
+    _refused(done, message)
+    assert {name: (out / name).read_text() for name in earlier} == earlier
 
 
 # --- what each modelDescription declares is what the unit enforces --------------------------------
