@@ -301,16 +301,26 @@ class TireModel(UnitModel):
         position the step ended with. Why it matters: the sidewalls are stiff (~0.6 MN/m) against a
         prescribed hub displacement, so a hub position frozen over a 1 ms step misplaces the force
         caused by hub motion by ~kx vx_hub dt (~15 % of it in the 70 mph case, and a delayed stiff
-        spring is a negative damper); the quadratic leaves a third-order error."""
+        spring is a negative damper); the quadratic leaves a third-order error.
+
+        With ``hub_inputs_at_step_end`` the held inputs are read as the hub's state at ``t + dt``
+        and the quadratic runs backward from them (s - dt): the tire replays the hub motion the
+        suspension has just made instead of extrapolating it. That is first order in the step, but
+        it extrapolates nothing: a light spindle on the stiff, heavily damped sidewall (the thesis
+        set's 21.8 kg) makes the forward path's damper force a step late, unstable for
+        cvx dt / m > 1 (dt > 3.3 ms there), and the backward path keeps such a corner stable at the
+        thesis's 4 ms step (PHYSICS_NOTES.md, section 2.5)."""
         self.check_inputs(u)
         x_H, z_H, vx_H, vz_H, ax_H, az_H, omega0, toe, toe_rate, vy_c = self._hub(u)
+        shift = dt if self.p.hub_inputs_at_step_end else 0.0  # where s = 0 of the path lies
         # (with hub_held_over_step the velocity and acceleration are zero: the path is the held point)
         par = self._par
         rhs, jac_entries = gen.rhs, gen.jacobian_entries
         spin0 = float(x[0])
         keep = _KEEP
 
-        def hub_at(s: float) -> tuple[float, ...]:
+        def hub_at(s_step: float) -> tuple[float, ...]:
+            s = s_step - shift
             return (
                 x_H + s * (vx_H + 0.5 * s * ax_H),
                 z_H + s * (vz_H + 0.5 * s * az_H),
@@ -341,7 +351,7 @@ class TireModel(UnitModel):
         y_new = advance(
             f, jac, t, np.asarray(x[1:_N], dtype=float), dt, self.p.max_substep, tol=self.NEWTON_TOL
         )
-        return np.concatenate(([spin0 + omega0 * dt], y_new, [dt]))
+        return np.concatenate(([spin0 + omega0 * dt], y_new, [dt - shift]))
 
     # ------------------------------------------------------------------ diagnostics
     def energy(self, x: np.ndarray, u: Inputs) -> float:

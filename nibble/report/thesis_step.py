@@ -1,13 +1,15 @@
 """The thesis set at the thesis's 250 Hz communication step (4 ms), 30 g at 70 mph.
 
 Issue 11 asks that the thesis set run there without silently diverging. Each coupling scheme
-the master offers runs the case at 4 ms; the outcome is put beside the default-step run:
+the master offers, and the tire's two ways of reading its held hub inputs, run the case at 4 ms;
+the outcome is put beside the default-step run:
 
-* loud: the run stops with a named divergence or failure, or completes but its own energy
-  monitor marks it inaccurate (the user is told);
-* silent: the run says ``complete`` but its first-order amplitudes are more than 35 % (the
-  acceptance band of the thesis set) from the default-step run, or it is unstable;
-* runs: ``complete`` and within 35 % of the default-step run.
+* stops: the run ends with a named divergence or failure;
+* flagged: it completes, its energy monitor marks it inaccurate, and it is more than 35 % (the
+  acceptance band of the thesis set) from the default-step run or unstable;
+* silent: it says ``complete`` but is more than 35 % off, or unstable;
+* runs: it completes within 35 % of the default-step run (``runs, flagged inaccurate`` when its
+  energy monitor, whose 5 % limit is far inside that band, marks it).
 """
 
 from __future__ import annotations
@@ -29,26 +31,31 @@ SCHEMES: tuple[tuple[str, str, tuple[tuple[str, bool], ...]], ...] = (
     ("iterative", "iterative", ()),
     ("Gauss-Seidel, hub held over the step (the thesis's scheme)", "gauss-seidel",
      (("tire.hub_held_over_step", True),)),
+    ("Gauss-Seidel, hub inputs read as the step's end", "gauss-seidel",
+     (("tire.hub_inputs_at_step_end", True),)),
 )  # fmt: skip
 
 _COMPARED = ("sw_acc_deg_s2", "tie_rod_force_lbf", "fx_hub_n", "fz_hub_n")
 
 
 def verdict(record: Mapping[str, Any], reference: NibbleSummary) -> tuple[str, str]:
-    """("runs" | "loud" | "silent", why) for the record of a 4 ms run against the default step's."""
+    """(outcome, why) for the record of a 4 ms run against the default step's (module docstring)."""
     status = record.get("status")
     if status not in ("complete", "inaccurate"):
-        return "loud", f"{status}: {record.get('message', '')}".strip()
+        return "stops", f"{status}: {record.get('message', '')}".strip()
     summary = NibbleSummary.from_dict(record["summary"])
     off = [
         f"{name} {getattr(summary, name) / getattr(reference, name):.2f}x"
         for name in _COMPARED
         if abs(getattr(summary, name) / getattr(reference, name) - 1.0) > BAND
     ]
-    if status == "inaccurate":
-        return "loud", "inaccurate: " + record.get("message", "")
+    flag = f"inaccurate: {record.get('message', '')}" if status == "inaccurate" else "complete"
     if off or not summary.stable:
-        return "silent", "complete, but " + (", ".join(off) if off else "unstable")
+        return ("flagged" if status == "inaccurate" else "silent"), (
+            (", ".join(off) if off else "unstable") + f"; {flag}"
+        )
+    if status == "inaccurate":
+        return "runs, flagged inaccurate", f"within 35 % of the default step; {flag}"
     return "runs", "complete, within 35 % of the default step"
 
 
@@ -63,9 +70,10 @@ def thesis_step_section(runner: Runner, reference: NibbleSummary | None) -> tupl
     lines = [
         "## 8. The thesis set at the thesis's 250 Hz step (30 g, 70 mph)",
         "",
-        "Each coupling scheme at 4 ms beside the default-step run of section 1. *Loud*: the run"
-        " stops with a named divergence, or its energy monitor marks it inaccurate; *silent*: it"
-        " says complete but is more than 35 % off; *runs*: complete and within 35 %.",
+        "Each coupling scheme at 4 ms beside the default-step run of section 1. *Stops*: a named"
+        " divergence or failure; *flagged*: its energy monitor marks it inaccurate and it is more"
+        " than 35 % off; *silent*: it says complete but is more than 35 % off; *runs*: it completes"
+        " within 35 % (the monitor's 5 % limit, far inside that band, may still flag it).",
         "",
         "| scheme | outcome | SW acc. [deg/s2] | tie rod [lbf] | Fx_hub [N] | Fz_hub [N]"
         " | what the run says |",
@@ -85,17 +93,17 @@ def thesis_step_section(runner: Runner, reference: NibbleSummary | None) -> tupl
     ref = " | ".join(f"{getattr(reference, n):.3g}" for n in _COMPARED)
     lines += [f"| default step, Gauss-Seidel (section 1) | reference | {ref} | |", ""]
     silent = [label for label, kind in outcomes if kind == "silent"]
-    running = [label for label, kind in outcomes if kind == "runs"]
+    running = [f"{label} ({kind})" for label, kind in outcomes if kind.startswith("runs")]
     items = [
         (
             "thesis set at 4 ms: no scheme diverges silently",
             not silent,
-            "silent: " + ", ".join(silent) if silent else f"all {len(outcomes)} schemes loud or running",
+            "silent: " + ", ".join(silent) if silent else f"none of {len(outcomes)} schemes is silent",
         ),
         (
             "thesis set runs at 4 ms within 35 % of the default step",
             bool(running),
-            ", ".join(running) if running else "no scheme (each stops or is flagged inaccurate)",
+            ", ".join(running) if running else "no scheme (each stops or is flagged)",
         ),
     ]
     return "\n".join(lines), items

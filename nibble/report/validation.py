@@ -190,7 +190,7 @@ def acceptance_section(items: Sequence[tuple[str, bool, str]]) -> str:
         "## Acceptance (issue 11), met or missed",
         "",
         f"{len(items) - len(missed)} of {len(items)} met. A missed figure is reported as missed; the"
-        " reasons are in PHYSICS_NOTES.md (sections 1, 6 and 7).",
+        " reasons are in PHYSICS_NOTES.md (sections 1, 2.5, 6 and 7).",
         "",
         "| item | result | |",
         "|---|---|---|",

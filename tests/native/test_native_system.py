@@ -80,6 +80,31 @@ def test_the_28g_75mph_run_on_native_units_equals_the_pythonfmu_run(front_corner
         assert np.max(np.abs(runs["native"][key] - reference)) <= 1e-9 * scale, key
 
 
+def test_the_thesis_set_runs_at_the_thesis_step_with_the_hub_inputs_read_at_the_step_end(front_corner):
+    """250 Hz (Ch. 6) with App. C's light spindle: the default hub path diverges (a named
+    divergence, PHYSICS_NOTES 2.5); read at the step end, the hub inputs keep the run stable and
+    its first-order amplitudes within the thesis set's 35 % band of the 0.5 ms run."""
+    from master.errors import DivergenceError
+    from nibble.nvh import SUMMARY_VARIABLES, nibble_summary
+
+    case = {"tire.speed": 70 * 0.44704, "tire.imbalance_mass": 0.030}
+
+    def summary(step: float, **extra: object):
+        result = master_run(
+            front_corner["native"], stop_time=4.0, step=step, parameter_set="Thesis",
+            parameters={**case, **extra}, record=list(SUMMARY_VARIABLES), record_connected=False,
+        )  # fmt: skip
+        return result.status, nibble_summary(result.time, result.columns)
+
+    with pytest.raises(DivergenceError, match="diverged"):
+        summary(4e-3)
+    _, reference = summary(5e-4)
+    status, coarse = summary(4e-3, **{"tire.hub_inputs_at_step_end": True})
+    assert status in ("complete", "inaccurate") and coarse.stable
+    for name in ("sw_acc_deg_s2", "tie_rod_force_lbf", "fx_hub_n", "fz_hub_n", "rack_m"):
+        assert getattr(coarse, name) == pytest.approx(getattr(reference, name), rel=0.35), name
+
+
 @pytest.fixture()
 def no_python_in_hosts(monkeypatch, tmp_path):
     """Engine hosts as nibble.engines builds them (nibble/engines/hosts/), minus what pythonfmu

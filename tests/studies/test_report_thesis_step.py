@@ -1,5 +1,6 @@
 """The report's 4 ms section: each outcome of a run at the thesis's step is classified as the
-user would meet it (a stop or a flag is loud; a complete run far off the default step is silent)."""
+user would meet it (a stop or a flag is loud; a complete run far off the default step is silent;
+a run within the band runs, flagged or not)."""
 
 from __future__ import annotations
 
@@ -22,13 +23,19 @@ def _record(status: str, scale: float = 1.0, message: str = "", **changes: float
     return {"status": status, "message": message, "summary": summary.as_dict()}
 
 
-def test_a_stopped_run_is_loud_and_says_why():
+def test_a_stopped_run_says_why():
     kind, why = thesis_step.verdict({"status": "diverged", "message": "tire.Fx_hub grew"}, REFERENCE)
-    assert kind == "loud" and "tire.Fx_hub grew" in why
+    assert kind == "stops" and "tire.Fx_hub grew" in why
 
 
-def test_a_run_flagged_inaccurate_is_loud_even_when_far_off():
-    assert thesis_step.verdict(_record("inaccurate", 0.2, "coupling error 16 %"), REFERENCE)[0] == "loud"
+def test_a_run_flagged_inaccurate_far_off_is_flagged_not_silent():
+    kind, why = thesis_step.verdict(_record("inaccurate", 0.2, "coupling error 16 %"), REFERENCE)
+    assert kind == "flagged" and "coupling error 16 %" in why and "0.20x" in why
+
+
+def test_a_run_flagged_inaccurate_within_the_band_runs_and_keeps_the_flag():
+    kind, why = thesis_step.verdict(_record("inaccurate", 1.1, "coupling error 16 %"), REFERENCE)
+    assert kind == "runs, flagged inaccurate" and "coupling error 16 %" in why
 
 
 def test_a_complete_run_outside_the_band_is_silent_and_names_the_signal():
@@ -62,15 +69,18 @@ class _Runner:
 
 
 def test_section_items_follow_the_outcomes():
-    loud = {"status": "diverged", "message": "grew"}
-    runner = _Runner([loud, loud, _record("complete", 1.1), _record("complete", 2.0)])
+    stop = {"status": "diverged", "message": "grew"}
+    flagged = _record("inaccurate", 1.1, "coupling error 16 %")
+    runner = _Runner([stop, stop, _record("complete", 1.1), _record("complete", 2.0), flagged])
     text, items = thesis_step.thesis_step_section(runner, REFERENCE)
     assert all(c.step == thesis_step.THESIS_STEP_S for c in runner.cases)
-    assert dict(runner.cases[-1].extra)["tire.hub_held_over_step"] is True
+    assert dict(runner.cases[3].extra)["tire.hub_held_over_step"] is True
+    assert dict(runner.cases[4].extra)["tire.hub_inputs_at_step_end"] is True
     (no_silent, silent_value), (runs, runs_value) = [(ok, value) for _, ok, value in items]
     assert not no_silent and "hub held" in silent_value
-    assert runs and runs_value == "iterative"
+    assert runs and runs_value.startswith("iterative (runs), ")
+    assert "step's end (runs, flagged inaccurate)" in runs_value
     assert "| iterative | runs |" in text
 
-    _, items = thesis_step.thesis_step_section(_Runner([loud] * 4), REFERENCE)
+    _, items = thesis_step.thesis_step_section(_Runner([stop] * 5), REFERENCE)
     assert [ok for _, ok, _ in items] == [True, False]

@@ -230,3 +230,24 @@ def test_outputs_after_a_step_use_the_hub_where_the_step_left_it():
     out = model.outputs(1e-3, x, u)
     x_end = 0.01 * 1e-3 + 0.5 * 2.0 * 1e-6
     assert out["u_x"] == pytest.approx(model.p.R * x[2] - x_end, rel=1e-12)
+
+
+def test_hub_inputs_read_at_the_step_end_replay_the_same_path_backward():
+    """The hub on x(s) = v0 s + a s^2 / 2 over a step: sampled at its start (the default) or at its
+    end (``hub_inputs_at_step_end``), the tire sees the same path, so it ends in the same state
+    with the same outputs; read at the end, the outputs use the held inputs as they are."""
+    dt, v0, a = 2e-3, 0.02, 3.0
+    start = uniform_tire({"imbalance_mass": 0.03})
+    end = uniform_tire({"imbalance_mass": 0.03, "hub_inputs_at_step_end": True})
+    u_start = start.default_inputs()
+    u_start.update(speed=SPEED_70MPH, vx_hub=v0, ax_hub=a)
+    u_end = dict(u_start, x_hub=v0 * dt + 0.5 * a * dt**2, vx_hub=v0 + a * dt)
+    x0 = start.initial_state(0.0, u_start)
+    x_start, x_end = start.step(0.0, x0, u_start, dt), end.step(0.0, x0, u_end, dt)
+    assert x_end[-1] == 0.0 and x_start[-1] == dt  # the age of the hub sample when the step ends
+    np.testing.assert_allclose(x_end[:-1], x_start[:-1], rtol=1e-9, atol=1e-15)
+    out_start, out_end = start.outputs(dt, x_start, u_start), end.outputs(dt, x_end, u_end)
+    for name in ("Fx_hub", "Fz_hub", "u_x"):
+        assert out_end[name] == pytest.approx(out_start[name], rel=1e-9, abs=1e-12)
+    # the path matters: the same inputs read as the start give another state
+    assert not np.allclose(start.step(0.0, x0, u_end, dt)[:-1], x_end[:-1], rtol=1e-6, atol=0.0)

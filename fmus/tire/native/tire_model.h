@@ -34,6 +34,7 @@ typedef struct {
     TireConstants eq;
     double R, kz, kT, max_substep;
     int hub_held; /* hub_held_over_step: the thesis's three-step scheme */
+    int hub_at_end; /* hub_inputs_at_step_end: the hub path runs backward from the held inputs */
 } TireModel;
 
 /* --- the generated equations with their precomputed constants --------------------------------------- */

@@ -9,6 +9,7 @@
  *   - the hub path within a step: the held hub inputs (x, v, a) define the quadratic the hub
  *     follows (or, with hub_held_over_step, the hub stands at its input position), the toe moves
  *     at the held toe rate, and outputs are evaluated where the step ends (state hub_input_age);
+ *     with hub_inputs_at_step_end the path runs backward from the held inputs (read as the end);
  *   - the step: TR-BDF2 on the 14 states other than the mean spin angle, which advances exactly.
  */
 #include <math.h>
@@ -77,6 +78,7 @@ static NibbleStatus tire_check_parameters(void *model, const NibbleParameters *p
     m->kz = v[TIRE_PR_kz];
     m->kT = v[TIRE_PR_kT];
     m->hub_held = p->boolean[TIRE_PB_hub_held_over_step];
+    m->hub_at_end = p->boolean[TIRE_PB_hub_inputs_at_step_end];
     m->max_substep = v[TIRE_PR_max_substep];
     return NIBBLE_OK;
 }
@@ -181,6 +183,7 @@ typedef struct {
     double t;     /* start of the communication step */
     double spin0; /* spin angle at t */
     double hub0[TIRE_EQ_HUB_COUNT];
+    double shift; /* where the path's s = 0 lies: 0, or dt with hub_inputs_at_step_end */
 } TireStep;
 
 /* State of the equations at time t_: the spin angle from the exact advance, the others from y;
@@ -188,10 +191,11 @@ typedef struct {
 static const TireStep *full_state(const void *ctx, double t_, const double *y, double *x, double *hub)
 {
     const TireStep *s = ctx;
-    const double time_since = t_ - s->t;
+    const double time_in_step = t_ - s->t;
+    const double time_since = time_in_step - s->shift; /* on the hub path, from its sample */
     const double *h = s->hub0;
     const double omega0 = h[TIRE_EQ_HUB_Omega0];
-    x[0] = s->spin0 + omega0 * time_since;
+    x[0] = s->spin0 + omega0 * time_in_step;
     memcpy(x + 1, y, N_IMPLICIT * sizeof(double));
     hub[TIRE_EQ_HUB_x_H] = h[TIRE_EQ_HUB_x_H] + time_since * (h[TIRE_EQ_HUB_vx_H] + 0.5 * time_since * h[TIRE_EQ_HUB_ax_H]);
     hub[TIRE_EQ_HUB_z_H] = h[TIRE_EQ_HUB_z_H] + time_since * (h[TIRE_EQ_HUB_vz_H] + 0.5 * time_since * h[TIRE_EQ_HUB_az_H]);
@@ -238,7 +242,7 @@ static NibbleStatus tire_step(void *model, double t, const double *x, const doub
                               NibbleReport *r)
 {
     const TireModel *m = model;
-    TireStep s = {m, t, x[TIRE_X_spin_angle], {0.0}};
+    TireStep s = {m, t, x[TIRE_X_spin_angle], {0.0}, m->hub_at_end ? dt : 0.0};
     hub_kinematics(m, u, 0.0, s.hub0);
     NibbleOde ode = {N_IMPLICIT, implicit_rhs, implicit_jacobian, &s};
     double y[N_IMPLICIT];
@@ -248,7 +252,7 @@ static NibbleStatus tire_step(void *model, double t, const double *x, const doub
         return status;
     x_new[TIRE_X_spin_angle] = s.spin0 + s.hub0[TIRE_EQ_HUB_Omega0] * dt;
     memcpy(x_new + 1, y, sizeof y);
-    x_new[TIRE_X_hub_input_age] = dt;
+    x_new[TIRE_X_hub_input_age] = dt - s.shift;
     return NIBBLE_OK;
 }
 
