@@ -24,7 +24,8 @@ from .runs import Runner
 THESIS_STEP_S = 0.004  # Ch. 6: 250 Hz
 BAND = 0.35  # the thesis set's +-35 % acceptance band (issue 11)
 
-#: (label, algorithm, extra parameters): the master's schemes, and the thesis's own one
+#: (label, algorithm, extra parameters): the master's schemes, the thesis's own one, and the
+#: tire reading its held hub inputs as the end of the step
 SCHEMES: tuple[tuple[str, str, tuple[tuple[str, bool], ...]], ...] = (
     ("Gauss-Seidel (default)", "gauss-seidel", ()),
     ("Jacobi", "jacobi", ()),
@@ -80,7 +81,7 @@ def thesis_step_section(runner: Runner, reference: NibbleSummary | None) -> tupl
         "|---|---|---|---|---|---|---|",
     ]
     if reference is None:
-        lines += ["", "The default-step run failed: nothing to compare with.", ""]
+        lines = [*lines[:3], "", "The default-step run failed: nothing to compare with.", ""]
         return "\n".join(lines), [
             ("thesis set at 4 ms: no scheme diverges silently", False, "no default-step run"),
             ("thesis set runs at 4 ms within 35 % of the default step", False, "no default-step run"),

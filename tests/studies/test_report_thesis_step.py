@@ -84,3 +84,9 @@ def test_section_items_follow_the_outcomes():
 
     _, items = thesis_step.thesis_step_section(_Runner([stop] * 5), REFERENCE)
     assert [ok for _, ok, _ in items] == [True, False]
+
+
+def test_without_a_default_step_run_both_items_are_missed_and_no_table_is_drawn():
+    text, items = thesis_step.thesis_step_section(_Runner([{"status": "diverged"}] * 5), None)
+    assert [ok for _, ok, _ in items] == [False, False]
+    assert "nothing to compare with" in text and "| scheme |" not in text
