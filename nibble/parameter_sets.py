@@ -56,6 +56,11 @@ THESIS: dict[str, Setting] = {
     "tire.relaxation_length": Setting(0.0, "App. C: F_y = k_alpha * psi, no lag"),
     "tire.contact_velocity_slip": Setting(False, "App. C: alpha_slip = psi (toe only)"),
     "tire.contact_moment": Setting(False, "the thesis has no aligning or turn-slip moment"),
+    "tire.hub_inputs_at_step_end": Setting(
+        True,
+        "numerics: the tire replays the hub's motion over the step; stable at the thesis's 4 ms step"
+        " with App. C's light spindle, and nearer the monolithic reference at 0.5 ms",
+    ),
     # steering: Ch. 5 empirical column element, Table 5.1 ADAMS column
     "steering.friction_model": Setting(
         0, "Ch. 5 column element: Kmesh2 from eq. 5.6/5.7 (clamped to 5-30 lbf)"

@@ -1,8 +1,9 @@
 """The thesis set at the thesis's 250 Hz communication step (4 ms), 30 g at 70 mph.
 
 Issue 11 asks that the thesis set run there without silently diverging. Each coupling scheme
-the master offers, and the tire's two ways of reading its held hub inputs, run the case at 4 ms;
-the outcome is put beside the default-step run:
+the master offers, the tire's other way of reading its held hub inputs (the unit default: the
+start of the step, a forward path; the set reads them as the end) and the thesis's own scheme
+run the case at 4 ms; the outcome is put beside the default-step run:
 
 * stops: the run ends with a named divergence or failure;
 * flagged: it completes, its energy monitor marks it inaccurate, and it is more than 35 % (the
@@ -24,16 +25,16 @@ from .runs import Runner
 THESIS_STEP_S = 0.004  # Ch. 6: 250 Hz
 BAND = 0.35  # the thesis set's +-35 % acceptance band (issue 11)
 
-#: (label, algorithm, extra parameters): the master's schemes, the thesis's own one, and the
-#: tire reading its held hub inputs as the end of the step
+#: (label, algorithm, extra parameters): the master's schemes on the set as it is, the tire's
+#: forward hub path (the unit default), and the thesis's own scheme
 SCHEMES: tuple[tuple[str, str, tuple[tuple[str, bool], ...]], ...] = (
-    ("Gauss-Seidel (default)", "gauss-seidel", ()),
+    ("Gauss-Seidel (the set: hub inputs read as the step's end)", "gauss-seidel", ()),
     ("Jacobi", "jacobi", ()),
     ("iterative", "iterative", ()),
+    ("Gauss-Seidel, hub path forward from the step's start (the unit default)", "gauss-seidel",
+     (("tire.hub_inputs_at_step_end", False),)),
     ("Gauss-Seidel, hub held over the step (the thesis's scheme)", "gauss-seidel",
-     (("tire.hub_held_over_step", True),)),
-    ("Gauss-Seidel, hub inputs read as the step's end", "gauss-seidel",
-     (("tire.hub_inputs_at_step_end", True),)),
+     (("tire.hub_held_over_step", True), ("tire.hub_inputs_at_step_end", False))),
 )  # fmt: skip
 
 _COMPARED = ("sw_acc_deg_s2", "tie_rod_force_lbf", "fx_hub_n", "fz_hub_n")

@@ -81,9 +81,9 @@ def test_the_28g_75mph_run_on_native_units_equals_the_pythonfmu_run(front_corner
 
 
 def test_the_thesis_set_runs_at_the_thesis_step_with_the_hub_inputs_read_at_the_step_end(front_corner):
-    """250 Hz (Ch. 6) with App. C's light spindle: the default hub path diverges (a named
-    divergence, PHYSICS_NOTES 2.5); read at the step end, the hub inputs keep the run stable and
-    its first-order amplitudes within the thesis set's 35 % band of the 0.5 ms run."""
+    """250 Hz (Ch. 6) with App. C's light spindle: the unit's default (forward) hub path diverges
+    (a named divergence, PHYSICS_NOTES 2.5); the set reads the hub inputs at the step end, which
+    keeps the run stable and its first-order amplitudes within the set's 35 % band of 0.5 ms."""
     from master.errors import DivergenceError
     from nibble.nvh import SUMMARY_VARIABLES, nibble_summary
 
@@ -97,9 +97,9 @@ def test_the_thesis_set_runs_at_the_thesis_step_with_the_hub_inputs_read_at_the_
         return result.status, nibble_summary(result.time, result.columns)
 
     with pytest.raises(DivergenceError, match="diverged"):
-        summary(4e-3)
+        summary(4e-3, **{"tire.hub_inputs_at_step_end": False})
     _, reference = summary(5e-4)
-    status, coarse = summary(4e-3, **{"tire.hub_inputs_at_step_end": True})
+    status, coarse = summary(4e-3)
     assert status in ("complete", "inaccurate") and coarse.stable
     for name in ("sw_acc_deg_s2", "tie_rod_force_lbf", "fx_hub_n", "fz_hub_n", "rack_m"):
         assert getattr(coarse, name) == pytest.approx(getattr(reference, name), rel=0.35), name

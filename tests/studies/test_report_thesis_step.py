@@ -71,15 +71,15 @@ class _Runner:
 def test_section_items_follow_the_outcomes():
     stop = {"status": "diverged", "message": "grew"}
     flagged = _record("inaccurate", 1.1, "coupling error 16 %")
-    runner = _Runner([stop, stop, _record("complete", 1.1), _record("complete", 2.0), flagged])
+    runner = _Runner([flagged, stop, _record("complete", 1.1), stop, _record("complete", 2.0)])
     text, items = thesis_step.thesis_step_section(runner, REFERENCE)
     assert all(c.step == thesis_step.THESIS_STEP_S for c in runner.cases)
-    assert dict(runner.cases[3].extra)["tire.hub_held_over_step"] is True
-    assert dict(runner.cases[4].extra)["tire.hub_inputs_at_step_end"] is True
+    assert dict(runner.cases[3].extra) == {"tire.hub_inputs_at_step_end": False}
+    assert dict(runner.cases[4].extra)["tire.hub_held_over_step"] is True
     (no_silent, silent_value), (runs, runs_value) = [(ok, value) for _, ok, value in items]
     assert not no_silent and "hub held" in silent_value
-    assert runs and runs_value.startswith("iterative (runs), ")
-    assert "step's end (runs, flagged inaccurate)" in runs_value
+    assert runs and runs_value.startswith("Gauss-Seidel (the set: hub inputs read as the step's end)")
+    assert "(runs, flagged inaccurate), iterative (runs)" in runs_value
     assert "| iterative | runs |" in text
 
     _, items = thesis_step.thesis_step_section(_Runner([stop] * 5), REFERENCE)
