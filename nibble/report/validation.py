@@ -13,6 +13,7 @@ import numpy as np
 
 from ..nvh import NIBBLE_THRESHOLD_DEG_S2, NibbleSummary
 from ..studies import cases as studies
+from .consistency import consistency_lines
 from .figures import speed_figure
 
 SETS = ("Thesis", "F150")
@@ -143,6 +144,7 @@ def speed_section(r: SpeedResults, out: Path) -> tuple[str, list]:
         f"f150 targets: SW <= {RMS_SW_LIMIT}, tie rod <= {RMS_TIE_ROD_LIMIT} (the tie rod is held out of"
         " the calibration).",
         "",
+        *consistency_lines(r.sw["F150"], r.tie_rod["F150"]),
         "![SW acceleration vs speed](fig7_1_sw_acc_vs_speed.png)",
         "![tie-rod force vs speed](fig7_5_tie_rod_vs_speed.png)",
         "",
