@@ -183,6 +183,14 @@ CASES: tuple[Case, ...] = (
         4e-3,
         {"hub_held_over_step": True, "imbalance_mass": 0.028, "counterbalance_mass": 0.0},
     ),
+    Case(
+        "Tire",
+        "hub_inputs_at_step_end",
+        _speed(SPEED_70MPH, hub_oscillation(1e-4, _W70, 0.7)),
+        1.0,
+        4e-3,
+        {"hub_inputs_at_step_end": True, "imbalance_mass": 0.028, "counterbalance_mass": 0.0},
+    ),
     # Suspension (tests/suspension/test_suspension_fmu.py)
     Case("Suspension", "static", lambda t: {"Fz_hub": _FZ}, 2.0),
     Case("Suspension", "sines", _suspension_sines, 1.0),
