@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from .common.roles import ROLES, STEERING, SUSPENSION, TIRE, Role
 from .common.unit import UnitModel
+from .common.variables import Param
 from .playback_tire.equations import PlaybackTireModel
 from .steering.equations import SteeringModel
 from .suspension.equations import SuspensionModel
@@ -69,3 +70,9 @@ def equations(model_identifier: str, parameters: Mapping[str, object] | None = N
     """The equations of one of this project's FMUs with ``parameters`` applied (for the monolithic
     reference: an FMU of another vendor has no equations here, and this raises KeyError)."""
     return unit(model_identifier).model(parameters)
+
+
+def declared_parameter(key: str) -> Param:
+    """The declaration of ``role.name`` in the role's reference unit (e.g. ``steering.Isw``)."""
+    role, name = key.split(".", 1)
+    return next(p for p in reference_unit(role).model.PARAMETERS if p.name == name)

@@ -3,15 +3,9 @@ declarations, so that the document cannot drift from what the sets hold (a test 
 
 from __future__ import annotations
 
-from fmus.common.variables import Param
-from fmus.registry import reference_unit
+from fmus.registry import declared_parameter
 
 from .parameter_sets import PARAMETER_SETS, Setting, Value
-
-
-def _declaration(key: str) -> Param:
-    role, name = key.split(".", 1)
-    return next(p for p in reference_unit(role).model.PARAMETERS if p.name == name)
 
 
 def _shown(value: Value, unit: str) -> str:
@@ -26,7 +20,7 @@ def table(name: str) -> str:
     rows = ["| variable | value | unit default | why (source) |", "|---|---|---|---|"]
     settings: dict[str, Setting] = PARAMETER_SETS[name]
     for key, setting in settings.items():
-        p = _declaration(key)
+        p = declared_parameter(key)
         value, default = _shown(setting.value, p.unit), _shown(p.default, p.unit)
         rows.append(f"| {key} | {value} | {default} | {setting.why} |")
     return "\n".join(rows)

@@ -23,12 +23,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
-from fmus.registry import reference_unit
+from fmus.registry import declared_parameter
 
+from ..defaults import lbf, mph
 from ..studies import cases as studies
-
-LBF = 4.4482216152605  # N
-MPH = 0.44704  # m/s
 
 
 @dataclass(frozen=True)
@@ -45,19 +43,19 @@ class Column:
 
 @lru_cache(maxsize=1)
 def declared_column() -> Column:
-    def default(role: str, name: str) -> float:
-        return float(next(p.default for p in reference_unit(role).model.PARAMETERS if p.name == name))
+    def default(key: str) -> float:
+        return float(declared_parameter(key).default)
 
-    s = "steering"
+    s = "steering."
     return Column(
-        default(s, "Isw"), default(s, "r_p"), default(s, "fn_zero_force"), default(s, "fn_softening"),
-        (default(s, "fn_force_min"), default(s, "fn_force_max")), default("tire", "R"),
+        default(s + "Isw"), default(s + "r_p"), default(s + "fn_zero_force"), default(s + "fn_softening"),
+        (default(s + "fn_force_min"), default(s + "fn_force_max")), default("tire.R"),
     )  # fmt: skip
 
 
 def mass_line(c: Column) -> float:
     """SW angular acceleration per lbf of rack force of a free column [deg/s2 per lbf]."""
-    return math.degrees(c.r_p * LBF / c.isw)
+    return math.degrees(c.r_p * lbf / c.isw)
 
 
 def column_response(c: Column, frequency_hz: float, resonance_hz: float, damping_ratio: float = 0.0) -> float:
@@ -70,12 +68,12 @@ def column_response(c: Column, frequency_hz: float, resonance_hz: float, damping
 
 def eq56_resonance_hz(c: Column, tie_rod_lbf: float) -> float:
     """Eq. 5.6 at the force clamped to its fitted range (as the steering unit evaluates it)."""
-    force = min(max(tie_rod_lbf * LBF, c.fn_force_range[0]), c.fn_force_range[1])
+    force = min(max(tie_rod_lbf * lbf, c.fn_force_range[0]), c.fn_force_range[1])
     return c.fn_zero_force * math.exp(-c.fn_softening * force)
 
 
 def wheel_order_hz(c: Column, speed_mph: float) -> float:
-    return speed_mph * MPH / (2.0 * math.pi * c.wheel_radius)
+    return speed_mph * mph / (2.0 * math.pi * c.wheel_radius)
 
 
 def consistency_lines(ours_sw: Sequence[float], ours_tie_rod: Sequence[float]) -> list[str]:

@@ -20,10 +20,11 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..nvh import NibbleSummary
+from ..sweep.cache import RESULT_STATUSES
 from .runs import Runner
+from .validation import WITHIN_30G as BAND  # the thesis set's +-35 % acceptance band
 
 THESIS_STEP_S = 0.004  # Ch. 6: 250 Hz
-BAND = 0.35  # the thesis set's +-35 % acceptance band (issue 11)
 
 #: (label, algorithm, extra parameters): the master's schemes on the set as it is, the tire's
 #: forward hub path (the unit default), and the thesis's own scheme
@@ -43,7 +44,7 @@ _COMPARED = ("sw_acc_deg_s2", "tie_rod_force_lbf", "fx_hub_n", "fz_hub_n")
 def verdict(record: Mapping[str, Any], reference: NibbleSummary) -> tuple[str, str]:
     """(outcome, why) for the record of a 4 ms run against the default step's (module docstring)."""
     status = record.get("status")
-    if status not in ("complete", "inaccurate"):
+    if status not in RESULT_STATUSES:
         return "stops", f"{status}: {record.get('message', '')}".strip()
     summary = NibbleSummary.from_dict(record["summary"])
     off = [
@@ -57,8 +58,8 @@ def verdict(record: Mapping[str, Any], reference: NibbleSummary) -> tuple[str, s
             (", ".join(off) if off else "unstable") + f"; {flag}"
         )
     if status == "inaccurate":
-        return "runs, flagged inaccurate", f"within 35 % of the default step; {flag}"
-    return "runs", "complete, within 35 % of the default step"
+        return "runs, flagged inaccurate", f"within {BAND * 100:.0f} % of the default step; {flag}"
+    return "runs", f"complete, within {BAND * 100:.0f} % of the default step"
 
 
 def thesis_step_section(runner: Runner, reference: NibbleSummary | None) -> tuple[str, list]:

@@ -175,21 +175,17 @@ CASES: tuple[Case, ...] = (
         parameters={"relaxation_length": 0.0, "contact_velocity_slip": False, "contact_moment": False},
     ),
     Case("Tire", "standing_yaw_spring", _toe_oscillation(1e-3, 2 * math.pi * 5.0, speed=0.0), 0.3),
-    Case(
-        "Tire",
-        "hub_held_over_step",
-        _speed(SPEED_70MPH, hub_oscillation(1e-4, _W70, 0.7)),
-        1.0,
-        4e-3,
-        {"hub_held_over_step": True, "imbalance_mass": 0.028, "counterbalance_mass": 0.0},
-    ),
-    Case(
-        "Tire",
-        "hub_inputs_at_step_end",
-        _speed(SPEED_70MPH, hub_oscillation(1e-4, _W70, 0.7)),
-        1.0,
-        4e-3,
-        {"hub_inputs_at_step_end": True, "imbalance_mass": 0.028, "counterbalance_mass": 0.0},
+    # the two other readings of the held hub inputs, on a moving hub at the thesis's 4 ms step
+    *(
+        Case(
+            "Tire",
+            reading,
+            _speed(SPEED_70MPH, hub_oscillation(1e-4, _W70, 0.7)),
+            1.0,
+            4e-3,
+            {reading: True, "imbalance_mass": 0.028, "counterbalance_mass": 0.0},
+        )
+        for reading in ("hub_held_over_step", "hub_inputs_at_step_end")
     ),
     # Suspension (tests/suspension/test_suspension_fmu.py)
     Case("Suspension", "static", lambda t: {"Fz_hub": _FZ}, 2.0),

@@ -7,6 +7,7 @@ import math
 
 import pytest
 
+from nibble.defaults import lbf
 from nibble.report import consistency as check
 
 COLUMN = check.declared_column()
@@ -14,8 +15,8 @@ COLUMN = check.declared_column()
 
 def test_the_column_is_the_units_declaration():
     assert (COLUMN.isw, COLUMN.r_p, COLUMN.fn_zero_force) == (0.06, 7.856e-3, 21.286)
-    assert COLUMN.fn_softening * check.LBF == pytest.approx(0.0281)
-    assert [f / check.LBF for f in COLUMN.fn_force_range] == pytest.approx([5.0, 30.0])
+    assert COLUMN.fn_softening * lbf == pytest.approx(0.0281)
+    assert [f / lbf for f in COLUMN.fn_force_range] == pytest.approx([5.0, 30.0])
 
 
 def test_mass_line_is_the_pinion_torque_on_the_wheel_inertia():
