@@ -26,6 +26,8 @@ from .outputs import OutputError, check_output_folder
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
+    from fmus.build_stamp import write_stamp
+
     from .build import build_all
     from .native_build import build_all_native, pack_native_front_corner
     from .system import pack_front_corner
@@ -41,6 +43,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
             built.append(native_ssp)
     for path in built:
         print(f"built {path.relative_to(REPO) if path.is_relative_to(REPO) else path}")
+    write_stamp(REPO, dist)  # the sources this was built from, for readers of dist/
     return 0
 
 

@@ -1,32 +1,70 @@
-"""Shared fixtures: the built FMUs in dist/ (rebuilt when their sources are newer)."""
+"""Shared fixtures: the built FMUs and SSPs in dist/, rebuilt when their sources have changed."""
 
 from __future__ import annotations
 
+import fcntl
+import os
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+from fmus.build_stamp import stamp_is_current
 
 REPO = Path(__file__).resolve().parent.parent
 DIST = REPO / "dist"
+_built = {"checked": False}
+
+# No per-example deadline: the machine is shared, and a slow example is not a wrong one.
+settings.register_profile("nibble", deadline=None, print_blob=True)
+settings.load_profile("nibble")
 
 
-def _newest_source(folder: str) -> float:
-    sources = [*(REPO / "fmus" / "common").glob("*.py"), *(REPO / "fmus" / folder).glob("*.py")]
-    sources.append(REPO / "nibble" / "build.py")
-    return max(p.stat().st_mtime for p in sources)
+def ensure_built() -> Path:
+    """``dist/`` as ``nibble build`` makes it from the sources as they are now.
+
+    The build's stamp (fmus.build_stamp) names the sources dist/ was built from; when they have
+    changed since, ``nibble build`` runs again in a child process (pythonfmu's builder cannot
+    build in a process where a pythonfmu FMU has run) under a lock the xdist workers share. A
+    build that fails fails the test with "run nibble build"."""
+    if _built["checked"]:
+        return DIST
+    DIST.mkdir(exist_ok=True)
+    with (DIST / ".build.lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not stamp_is_current(REPO, DIST):
+            env = dict(
+                os.environ,
+                PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
+            )
+            done = subprocess.run(
+                [sys.executable, "-m", "nibble.cli", "build"],
+                cwd=REPO,
+                env=env,
+                capture_output=True,
+                text=True,
+            )
+            if done.returncode != 0 or not stamp_is_current(REPO, DIST):
+                pytest.fail(
+                    "dist/ is stale (built from other sources than fmus/ and ssp/ hold now) and "
+                    f"rebuilding it failed: run nibble build\n{done.stdout[-2000:]}{done.stderr[-4000:]}"
+                )
+    _built["checked"] = True
+    return DIST
 
 
 def built_fmu(model_name: str) -> Path:
-    """``dist/<Model>.fmu``, built first if it is missing or older than its sources."""
-    from fmus.registry import unit
-    from nibble.build import build_unit
+    """``dist/<Model>.fmu``, built from the current sources."""
+    return ensure_built() / f"{model_name}.fmu"
 
-    entry = unit(model_name)
-    path = DIST / f"{model_name}.fmu"
-    if not path.exists() or path.stat().st_mtime < _newest_source(entry.folder):
-        build_unit(entry, DIST)
-    return path
+
+@pytest.fixture(scope="session")
+def built_dist() -> Path:
+    """``dist/`` built from the current sources (see ensure_built)."""
+    return ensure_built()
 
 
 @pytest.fixture(scope="session")
@@ -37,15 +75,10 @@ def fmu_path() -> Callable[[str], Path]:
 
 @pytest.fixture(scope="session")
 def front_corner_archive() -> Path:
-    """``dist/FrontCorner.ssp`` as ``nibble build`` packs it, repacked when an FMU or ssp/ is newer."""
-    from nibble.system import SYSTEM_NAME, pack_front_corner
+    """``dist/FrontCorner.ssp`` as ``nibble build`` packs it from the current sources."""
+    from nibble.system import SYSTEM_NAME
 
-    members = [built_fmu(m) for m in ("Tire", "Suspension", "Steering")]
-    members += [p for p in (REPO / "ssp").rglob("*") if p.suffix in (".ssd", ".ssv")]
-    archive = DIST / f"{SYSTEM_NAME}.ssp"
-    if not archive.exists() or archive.stat().st_mtime < max(p.stat().st_mtime for p in members):
-        pack_front_corner(DIST)
-    return archive
+    return ensure_built() / f"{SYSTEM_NAME}.ssp"
 
 
 _exit_status = {"code": 0}

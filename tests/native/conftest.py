@@ -1,4 +1,4 @@
-"""Fixtures of the native FMU tests: dist/native/<Model>.fmu, rebuilt when a source is newer."""
+"""Fixtures of the native FMU tests: dist/native/<Model>.fmu as ``nibble build`` makes it."""
 
 from __future__ import annotations
 
@@ -7,37 +7,19 @@ from pathlib import Path
 
 import pytest
 
-from fmus.registry import Unit
 from nibble import native_build
-from nibble.defaults import REPO
-
-
-def _newest_source(unit: Unit) -> float:
-    sources = [
-        *native_build.COMMON_NATIVE.rglob("*.[ch]"),
-        *native_build.native_dir(unit).glob("*.[ch]"),
-        *(REPO / "fmus" / "common").glob("*.py"),
-        *(REPO / "fmus" / unit.folder).glob("*.py"),
-        REPO / "nibble" / "native_build.py",
-    ]
-    return max(p.stat().st_mtime for p in sources)
 
 
 @pytest.fixture(scope="session")
 def native_fmu(fmu_path: Callable[[str], Path]) -> Callable[[str], Path]:
-    """``native_fmu("Tire")`` -> dist/native/Tire.fmu (and the pythonfmu build it comes from)."""
+    """``native_fmu("Tire")`` -> dist/native/Tire.fmu, built from the current sources (as is the
+    pythonfmu build it comes from, ``fmu_path``)."""
     if native_build.compiler() is None:
         pytest.skip("no C compiler: the native FMUs are not built")
-    units = {u.model_identifier: u for u in native_build.native_units()}
 
     def get(model: str) -> Path:
-        reference = fmu_path(model)
-        unit = units[model]
-        target = native_build.NATIVE_DIST / f"{model}.fmu"
-        newest = max(_newest_source(unit), reference.stat().st_mtime)
-        if not target.exists() or target.stat().st_mtime < newest:
-            native_build.build_native_unit(unit)
-        return target
+        fmu_path(model)  # dist/ is built from the current sources
+        return native_build.NATIVE_DIST / f"{model}.fmu"
 
     return get
 
@@ -55,11 +37,7 @@ def fmi_host(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="session")
 def native_front_corner_archive(native_fmu: Callable[[str], Path], front_corner_archive: Path) -> Path:
     """``dist/FrontCorner-native.ssp`` as ``nibble build`` packs it (beside the pythonfmu build's
-    ``dist/FrontCorner.ssp``), repacked when a native FMU or ssp/ is newer."""
-    from nibble.defaults import NATIVE_SYSTEM, SSP_DIR
+    ``dist/FrontCorner.ssp``) from the current sources."""
+    from nibble.defaults import NATIVE_SYSTEM
 
-    members = [*(native_fmu(m) for m in ("Tire", "Suspension", "Steering")), front_corner_archive]
-    members += [p for p in SSP_DIR.rglob("*") if p.suffix in (".ssd", ".ssv")]
-    if not NATIVE_SYSTEM.exists() or NATIVE_SYSTEM.stat().st_mtime < max(p.stat().st_mtime for p in members):
-        assert native_build.pack_native_front_corner() == NATIVE_SYSTEM
     return NATIVE_SYSTEM

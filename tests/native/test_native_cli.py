@@ -178,5 +178,6 @@ def test_nibble_build_without_a_c_compiler_says_so_and_builds_the_pythonfmu_fmus
         "Steering.fmu",
         "PlaybackTire.fmu",
         "FrontCorner.ssp",
+        "BUILD-STAMP",
     }
     assert check_fmu_archive(dist / "Steering.fmu").find("CoSimulation").get("needsExecutionTool") == "true"

@@ -146,8 +146,8 @@ def start(tmp_path: Path) -> Callable[..., Background]:
             process.wait()
 
 
-@pytest.fixture(scope="session")
-def front_corner() -> Path:
-    if not SSP.exists():
-        pytest.skip("dist/FrontCorner.ssp missing: run `nibble build`")
-    return SSP
+@pytest.fixture(scope="session", autouse=True)
+def front_corner(built_dist: Path) -> Path:
+    """dist/FrontCorner.ssp built from the current sources: the system every ``nibble run`` here
+    reads by default, so it is checked before any test of the folder."""
+    return built_dist / SSP.name

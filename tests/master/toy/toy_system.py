@@ -9,6 +9,8 @@ Coupling: a.v1 -> b.v1 (velocity), b.F -> a.F (coupling-spring force on mass 1).
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -34,21 +36,27 @@ PARAMETERS = {
 
 
 def build_toy_fmus(dest: Path, state: bool = True) -> dict[str, Path]:
-    """Both toy FMUs in ``dest``; ``state``: with fmi2Get/SetFMUstate (the iterative scheme's need)."""
+    """Both toy FMUs in ``dest``; ``state``: with fmi2Get/SetFMUstate (the iterative scheme's need).
+
+    Built in a child process: once a pythonfmu FMU has run in a process, its resources/ (a copy of
+    pythonfmu without the builder's binaries) come first on sys.path, and a builder imported after
+    that packs FMUs without their shared library."""
+    dest = Path(dest)
+    subprocess.run([sys.executable, str(Path(__file__).resolve()), str(dest), str(int(state))], check=True)
+    return {name: dest / f"{name}.fmu" for name in ("ToyMassA", "ToyMassB")}
+
+
+def _build_toy_fmus_here(dest: Path, state: bool) -> None:
     from pythonfmu.builder import FmuBuilder
 
-    fmus = {}
-    for name, script in (("ToyMassA", "toy_mass_a.py"), ("ToyMassB", "toy_mass_b.py")):
-        fmus[name] = Path(
-            FmuBuilder.build_FMU(
-                TOY_DIR / script,
-                project_files=[TOY_DIR / "toy_variables.py"],
-                dest=dest,
-                canGetAndSetFMUstate=state,
-                canSerializeFMUstate=state,
-            )
+    for script in ("toy_mass_a.py", "toy_mass_b.py"):
+        FmuBuilder.build_FMU(
+            TOY_DIR / script,
+            project_files=[TOY_DIR / "toy_variables.py"],
+            dest=dest,
+            canGetAndSetFMUstate=state,
+            canSerializeFMUstate=state,
         )
-    return fmus
 
 
 def toy_components(unit_of_force: str = "N", b_input_name: str = "v1"):
@@ -171,3 +179,7 @@ def monolithic_held_solution(
         F = kc * e
         rows.append([x1, v1, x2, v2, F])
     return np.array(rows)
+
+
+if __name__ == "__main__":
+    _build_toy_fmus_here(Path(sys.argv[1]), bool(int(sys.argv[2])))
