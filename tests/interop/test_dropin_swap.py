@@ -24,7 +24,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy.constants import lbf
+from tire_reference import fixed_hub_forces
 
+from fmus.tire.equations import TireModel
 from master.simulation import run
 from master.ssp import SSC_NS, SSD_NS, SSV_NS, load_system
 from master.ssp_writer import validate_ssd_schema
@@ -211,8 +213,11 @@ def test_same_master_call_runs_both_tires_and_matching_harmonics_give_matching_n
     the hub fixed, the playback tire's 94 N. So the impedance changes the answer by ~3 % here (it
     mattered on App. C's corner without the wheel assembly, where the hub force fell to 49 N); the
     test holds the swap to 5 % and checks that the hub forces follow the same relation."""
-    assert tire_harmonics["Fx1"] == pytest.approx(90.4, rel=0.02)  # > m R Omega^2 = 82.4 N: ring dynamics
-    assert tire_harmonics["Fz1"] == pytest.approx(77.8, rel=0.02)
+    # the blocked forces the playback replays are the ring's (hand derivation, tests/tire_reference.py)
+    blocked = {"imbalance_mass": IMBALANCE_KG, "counterbalance_mass": 0.0}  # as fixed_hub_harmonics
+    reference = fixed_hub_forces(TireModel(blocked).p.values, SPEED)
+    assert tire_harmonics["Fx1"] == pytest.approx(abs(reference["Fx_hub"]), rel=1e-3)
+    assert tire_harmonics["Fz1"] == pytest.approx(abs(reference["Fz_hub"]), rel=1e-3)
     summaries = {label: nibble_summary(r.time, r.columns) for label, r in runs.items()}
     for label, r in runs.items():
         assert r.status == "complete", label

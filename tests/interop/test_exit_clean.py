@@ -6,14 +6,26 @@ glibc aborted ("corrupted double-linked list", exit status 134) in 1 % to 44 % o
 script below, depending on the heap layout. The cause and the fix are in docs/THIRD_PARTY_TOOLS.md
 ("Process exit"). The script is plain FMPy, as a user writes it (no ``nibble`` import, nothing
 special before exit); each run is a fresh interpreter.
+
+Whether the freed block glibc then trips over aborts the process depends on the heap layout, so
+repeated runs only catch the bug with a probability: at the lowest measured rate, 1 % per run,
+ln(0.001) / ln(0.99) = 688 runs are needed to see it with 99.9 % probability, and the 10 runs
+below would see it with 1 - 0.99^10 = 10 % (with 99.9 % from 44 % per run). The deterministic
+check is valgrind's memcheck: it reports the second release (a read of the freed block in
+``finalizePythonInterpreter`` during ``_dl_fini``) in every run without the guard, whatever the
+layout (measured: present in each run with the guard disabled, absent with it).
 """
 
 from __future__ import annotations
 
+import os
+import shutil
 import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
+
+import pytest
 
 #: Load, initialise, step and free every FMU given on the command line, then exit normally.
 #: The last line reports how many of the FMU binaries are still mapped after fmi2FreeInstance
@@ -77,3 +89,29 @@ def test_plain_fmpy_process_exits_0_ten_times_in_a_row(
         )
         # Every binary was guarded (pinned, exit handler registered) by its own instantiation.
         assert done.stdout.strip().splitlines()[-1] == f"mapped after free: {len(MODELS)}", done.stdout
+
+
+@pytest.mark.slow
+def test_no_freed_memory_is_touched_at_exit_under_memcheck(
+    tmp_path: Path, fmu_path: Callable[[str], Path]
+) -> None:
+    """One FMU and one step suffice: the first pythonfmu binary of a process is the one still
+    loaded at exit. PYTHONMALLOC=malloc lets memcheck see every allocation."""
+    valgrind = shutil.which("valgrind")
+    if valgrind is None:
+        pytest.skip("valgrind is not installed (apt-get install valgrind)")
+    script = tmp_path / "load_step_free.py"
+    script.write_text(PLAIN_FMPY_SCRIPT.replace("range(300)", "range(1)"))
+    log = tmp_path / "memcheck.log"
+    done = subprocess.run(
+        [valgrind, f"--log-file={log}", sys.executable, str(script), str(fmu_path("Tire"))],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONMALLOC": "malloc"},
+    )
+    report = log.read_text()
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "ERROR SUMMARY" in report  # memcheck ran to the end of the process
+    assert "finalizePythonInterpreter" not in report, report[-6000:]

@@ -285,13 +285,30 @@ def test_reset_returns_to_the_start_values_and_runs_again_identically(native_fmu
 
 @pytest.mark.parametrize("model", NATIVE_MODELS)
 def test_many_instances_in_one_process(native_fmu, model):
+    """Six instances stepped in turn, each excited at its own scale, share no state: each gives
+    what one instance alone gives with its excitation."""
+    parameters, excite = EXCITE[model]
+
+    def scaled(k: int):
+        return lambda t: {name: value * (1.0 + 0.1 * k) for name, value in excite(t).items()}
+
+    with open_fmu(native_fmu(model), "alone") as alone:
+        outputs = _outputs(alone)
+        expected = []
+        for k in range(6):
+            alone.initialize(0.0, 1.0, {**parameters, **scaled(k)(0.0)})
+            expected.append(_steps(alone, scaled(k), outputs, 0, 5))
+            alone.fmu.reset()
     with contextlib.ExitStack() as stack:
         instances = [stack.enter_context(open_fmu(native_fmu(model), f"instance{k}")) for k in range(6)]
-        for fmu in instances:
-            fmu.initialize(0.0, 1.0)
+        for k, fmu in enumerate(instances):
+            fmu.initialize(0.0, 1.0, {**parameters, **scaled(k)(0.0)})
+        found = [[] for _ in instances]
         for i in range(5):
-            for fmu in instances:
-                fmu.do_step(i * 1e-3, 1e-3)
+            for k, fmu in enumerate(instances):
+                found[k] += _steps(fmu, scaled(k), outputs, i, 1)
+    assert found == expected
+    assert expected[0] != expected[5]  # the excitations differ, so would a shared state
 
 
 def test_without_a_c_compiler_the_build_says_so_and_skips_the_native_units(monkeypatch, capsys, tmp_path):

@@ -54,9 +54,18 @@ def linearised_frequencies(params: dict, column_stiffness: float) -> np.ndarray:
     return np.sort(np.sqrt(eigenvalues.real)) / (2.0 * math.pi)
 
 
-def test_linearised_steering_wheel_mode_is_13_83_hz():
-    modes = linearised_frequencies({}, 451.0)
-    assert modes[0] == pytest.approx(13.83, abs=0.01)
+def test_linearised_steering_wheel_mode_is_the_wheel_on_its_column_springs():
+    """Kmesh2 = Isw (2 pi 13.8 Hz)^2, eq. 5.7 at the 13.8 Hz resonance of the thesis's simulation
+    (p. 104): the steering-wheel mode is then the wheel on its column springs alone,
+    sqrt((Kmesh2 + Kb2) / Isw) / 2 pi, to 0.01 Hz. The torsion bar adds next to nothing: its far
+    end is the light rack held by Kmesh, whose dynamic stiffness at the pinion,
+    (Kmesh - (Mr + Ip / r_p^2) w^2) r_p^2, is below 1 % of Kmesh2 there, so the bar's end is free."""
+    p = table_model({}).p
+    column = p.Isw * (2.0 * math.pi * 13.8) ** 2  # eq. 5.7
+    modes = linearised_frequencies({}, column)
+    assert modes[0] == pytest.approx(math.sqrt((column + p.Kb2) / p.Isw) / (2.0 * math.pi), abs=0.01)
+    w = 2.0 * math.pi * modes[0]
+    assert abs((p.Kmesh - (p.Mr + p.Ip / p.r_p**2) * w**2) * p.r_p**2) < 0.01 * column
     assert 400.0 < modes[2] < 550.0  # the stiff housing mode (~470 Hz)
 
 

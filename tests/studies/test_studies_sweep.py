@@ -140,9 +140,17 @@ def test_sweep_survives_a_killed_worker_without_recomputing_finished_runs(ssp, t
     for key in finished_before_kill:
         assert counts[key] == 1
     assert set(counts) | {r["key"] for r in records if r["cached"]} >= {s.key for s in specs}
-    # Results are the model's: amplitudes rise with speed below the resonance, all finite.
-    sw = [r["summary"]["sw_acc_deg_s2"] for r in records]
-    assert all(math.isfinite(v) and v > 0 for v in sw)
+    # Results are the model's. The rim weight's force is m RH Omega^2: the fore-aft hub force rises
+    # with speed squared (80 vs 66 mph: x1.47, asserted to 10 %); the wheel order (12.3-14.9 Hz)
+    # climbs towards the corner's toe mode (14.7-15 Hz, PHYSICS_NOTES.md section 4), so the
+    # tie-rod force and SW acceleration rise at every step of speed (asserted).
+    summaries = [r["summary"] for r in records]
+    for name in ("fx_hub_n", "tie_rod_force_lbf", "sw_acc_deg_s2"):
+        values = [s[name] for s in summaries]
+        assert all(math.isfinite(v) and v > 0 for v in values), name
+        assert all(b > a for a, b in zip(values, values[1:], strict=False)), (name, values)
+    hub = summaries[-1]["fx_hub_n"] / summaries[0]["fx_hub_n"]
+    assert hub == pytest.approx((80.0 / 66.0) ** 2, rel=0.1)
 
 
 def test_runup_spectrogram_amplitude_and_order_on_a_synthetic_signal():

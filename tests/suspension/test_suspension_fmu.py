@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
+from suspension_statics import rest_geometry
 
 from fmus.suspension.equations import SuspensionModel
 from master.execution import open_fmu
@@ -78,8 +79,12 @@ def test_fmu_rack_outboard_against_a_held_knuckle_pushes_the_rack_inboard(fmu):
         inputs=lambda t: {"Fz_hub": FZ, "y_rack": 1e-4},
         outputs=["F_tierod", "F_rack"],
     )
-    # locked toe: ~Ktr x 0.96e-4 m of shortening (the suspension barely moves)
-    assert res["F_tierod"][-1] == pytest.approx(-62.6, rel=0.03)
+    # Locked toe: the rack's 0.1 mm outboard shortens the tie rod by e_y x 0.1 mm (e_y its direction
+    # cosine along Y at rest, from the hard points); a perfectly held knuckle would give
+    # -Ktr e_y 0.1 mm. The knuckle yields a little in series with the tie rod, which can only lower
+    # the force: asserted within 0.9-1.0 of it.
+    held = -TABLE_4_2["Ktr"] * abs(rest_geometry(SuspensionModel(TABLE_4_2)).tie_rod_direction[1]) * 1e-4
+    assert 0.9 < res["F_tierod"][-1] / held < 1.0
     assert res["F_rack"][-1] < 0.0
     assert res["F_rack"][-1] == pytest.approx(res["F_tierod"][-1], rel=0.01)  # tie rod nearly along Y
 

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from suspension_statics import rest_geometry, tie_rod_force_for_a_wheel_centre_force
 
 from fmus.common.errors import InvalidValueError
 from fmus.suspension import generated as gen
@@ -117,11 +118,16 @@ def test_modes_vertical_fore_aft_and_toe(model):
 
 
 def test_quasi_static_tie_rod_force_matches_the_geometry_cross_check(model):
-    assert quasi_static_tierod(model, "Fx_hub", 100.0) == pytest.approx(-46.0, rel=0.1)
-    assert quasi_static_tierod(model, "Fz_hub", 100.0) == pytest.approx(-5.0, rel=0.1)
-    unloaded = table_model({"Fz_static": 0.0})
-    assert quasi_static_tierod(unloaded, "Fx_hub", 100.0) == pytest.approx(-46.0, rel=0.1)
-    assert quasi_static_tierod(unloaded, "Fz_hub", 100.0) == pytest.approx(-5.0, rel=0.1)
+    """100 N at the wheel centre, rack held: the unit's static solution against the moment balance
+    about the steering axis from the hard points (suspension_statics.py). Fx to 1 %; Fz, whose
+    moment about the axis is small, to 10 % (the bushings' compliance is in the unit, not in the
+    rigid-link balance)."""
+    for m in (model, table_model({"Fz_static": 0.0})):
+        geometry = rest_geometry(m)
+        fx = tie_rod_force_for_a_wheel_centre_force(geometry, np.array([100.0, 0.0, 0.0]))
+        fz = tie_rod_force_for_a_wheel_centre_force(geometry, np.array([0.0, 0.0, 100.0]))
+        assert quasi_static_tierod(m, "Fx_hub", 100.0) == pytest.approx(fx, rel=0.01)
+        assert quasi_static_tierod(m, "Fz_hub", 100.0) == pytest.approx(fz, rel=0.1)
 
 
 def test_quasi_static_limit_of_the_dynamics_is_the_static_solution(model):

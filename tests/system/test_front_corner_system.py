@@ -55,7 +55,9 @@ def test_checked_in_system_is_what_the_units_declare(tmp_path):
 
 def test_system_files_are_valid_ssp_1_0():
     validate_ssd_schema(SSP_DIR / "SystemStructure.ssd")
-    for ssv in (SSP_DIR / "resources").rglob("*.ssv"):
+    parameter_sets = sorted((SSP_DIR / "resources").rglob("*.ssv"))
+    assert parameter_sets  # the loop below checks something
+    for ssv in parameter_sets:
         validate_ssv_schema(ssv)
 
 
