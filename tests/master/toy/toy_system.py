@@ -143,6 +143,17 @@ def exact_solution(times: np.ndarray, p: dict = PARAMETERS) -> np.ndarray:
     return np.array([expm(A * t) @ x0 for t in times])
 
 
+def step_matrices(h: float, p: dict = PARAMETERS) -> tuple[np.ndarray, np.ndarray]:
+    """Exact one-step maps of the two FMUs with their input held (cc = 0):
+    [x1, v1, F] -> [x1, v1] of ToyMassA and [x2, v2, elongation, v1] -> [x2, v2, elongation] of
+    ToyMassB (rows of the matrix exponentials; their output F is kc * elongation)."""
+    m1, k1, c1 = p["a.m1"], p["a.k1"], p["a.c1"]
+    m2, k2, c2, kc = p["b.m2"], p["b.k2"], p["b.c2"], p["b.kc"]
+    phi_a = expm(np.array([[0, 1, 0], [-k1 / m1, -c1 / m1, 1 / m1], [0, 0, 0]]) * h)
+    phi_b = expm(np.array([[0, 1, 0, 0], [-k2 / m2, -c2 / m2, -kc / m2, 0], [0, 1, 0, -1], [0, 0, 0, 0]]) * h)
+    return phi_a, phi_b
+
+
 def monolithic_held_solution(
     h: float, n_steps: int, w_old: float, w_new: float, p: dict = PARAMETERS
 ) -> np.ndarray:
@@ -152,10 +163,8 @@ def monolithic_held_solution(
 
     Returns rows [x1, v1, x2, v2, F] at t = 0, h, ..., n_steps*h. Only for cc = 0."""
     assert p["b.cc"] == 0.0
-    m1, k1, c1 = p["a.m1"], p["a.k1"], p["a.c1"]
-    m2, k2, c2, kc = p["b.m2"], p["b.k2"], p["b.c2"], p["b.kc"]
-    phi_a = expm(np.array([[0, 1, 0], [-k1 / m1, -c1 / m1, 1 / m1], [0, 0, 0]]) * h)
-    phi_b = expm(np.array([[0, 1, 0, 0], [-k2 / m2, -c2 / m2, -kc / m2, 0], [0, 1, 0, -1], [0, 0, 0, 0]]) * h)
+    kc = p["b.kc"]
+    phi_a, phi_b = step_matrices(h, p)
     x1, v1, x2, v2, e = (
         p["a.x1_start"],
         p["a.v1_start"],
