@@ -81,6 +81,18 @@ def front_corner_archive() -> Path:
     return ensure_built() / f"{SYSTEM_NAME}.ssp"
 
 
+#: Fixtures whose tests get a marker: the nibble command in a child process
+#: (tests/reliability/conftest.py) and a Dask cluster (tests/studies/test_sweep_cluster.py).
+MARKER_OF_FIXTURE = {"cli": "subprocess", "start": "subprocess", "cluster": "cluster"}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        for fixture in getattr(item, "fixturenames", ()):
+            if fixture in MARKER_OF_FIXTURE:
+                item.add_marker(MARKER_OF_FIXTURE[fixture])
+
+
 _exit_status = {"code": 0}
 
 

@@ -121,6 +121,7 @@ def test_fmi_1_0_model_description_fails_the_check(capsys, fmu_path, tmp_path):
     assert code == 1 and "PASS" not in out
 
 
+@pytest.mark.subprocess
 def test_cli_exit_codes_through_the_installed_command(fmu_path, tmp_path):
     good = subprocess.run(
         [str(NIBBLE), "check", str(fmu_path("Steering")), "--role", "steering"],

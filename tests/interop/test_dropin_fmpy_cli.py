@@ -21,6 +21,8 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
+pytestmark = pytest.mark.interop  # FMPy's command line runs our FMUs
+
 FMPY = Path(sys.executable).parent / "fmpy"
 RIM_WEIGHT_KG, RH, R, SPEED = 0.028, 0.2286, 0.38195, 33.528  # the F-150 case, Table 3.2
 OMEGA = SPEED / R

@@ -29,6 +29,8 @@ from master.simulation import run as master_run
 from nibble.engines import run_ssp_with
 from nibble.nvh import SUMMARY_VARIABLES, nibble_summary
 
+pytestmark = pytest.mark.interop  # libcosim and Ecos run the front corner
+
 STOP = 0.3
 STEP = 1e-3
 #: Outputs without direct feed-through (functions of the units' states only).

@@ -6,7 +6,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from nibble.hostenv import describe, host_environment, merged_environment
+
+pytestmark = pytest.mark.interop  # the environment the engines' hosts run in
 
 
 def test_host_environment_names_this_pythons_shared_library_home_and_packages():

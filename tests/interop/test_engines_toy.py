@@ -21,6 +21,8 @@ from master.simulation import run as master_run
 from nibble.engines import EngineError, ecos_cli_program, run_ssp_with
 from nibble.hostenv import merged_environment
 
+pytestmark = pytest.mark.interop  # libcosim and Ecos run the toy SSP
+
 TOY_DIR = Path(__file__).resolve().parent.parent / "master" / "toy"
 STEP = 1e-3
 STOP = 0.5

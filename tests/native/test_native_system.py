@@ -133,6 +133,7 @@ def native_jacobi(front_corner):
     )
 
 
+@pytest.mark.interop
 @pytest.mark.parametrize("engine", ["libcosim", "ecos"])
 def test_engines_run_the_native_front_corner_without_python(
     engine, front_corner, native_jacobi, no_python_in_hosts
@@ -150,6 +151,7 @@ def test_engines_run_the_native_front_corner_without_python(
         np.testing.assert_allclose(theirs[reported], native_jacobi[sender], rtol=0, atol=1e-9 * scale)
 
 
+@pytest.mark.interop
 def test_the_stock_ecos_cli_runs_the_native_front_corner_without_python(front_corner, no_python_in_hosts):
     """The stock `ecos simulate` with the SSP's Thesis set (`--parameterSet`; it can set nothing
     else): 28 g on the tread ring, which makes no force on the spindle at t = 0."""

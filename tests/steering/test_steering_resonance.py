@@ -99,7 +99,8 @@ def test_stick_slip_model_softens_with_force():
     for angles in (low_angles, high_angles):
         assert 0 < int(np.argmax(angles)) < len(angles) - 1
     assert low - high > 6.0
-    # Documented fit quality of the tuned model (nibble/studies/steering.py reports all six forces).
+    # The tuned model is within 1.5 Hz of eq. 5.6 at both ends of its range (5 and 30 lbf;
+    # nibble/studies/steering.py reports all six forces).
     assert abs(low - measured_resonance(5)) < 1.5
     assert abs(high - measured_resonance(30)) < 1.5
 

@@ -149,6 +149,7 @@ def test_markdown_gives_every_figure_beside_its_target_and_the_reason_when_misse
     assert "Not measured" not in text
 
 
+@pytest.mark.interop
 def test_the_trivial_c_floor_has_the_real_interface_and_runs_in_our_master_and_the_engines(
     reference, tmp_path
 ):

@@ -122,6 +122,7 @@ def _sweep_killing_a_worker(client, specs, cache: Path, victim: int, finished: i
     return outcome["records"], finished_before_kill
 
 
+@pytest.mark.cluster
 def test_sweep_survives_a_killed_worker_without_recomputing_finished_runs(ssp, tmp_path):
     cache = tmp_path / "cache"
     specs = sweep.sweep_specs([66.0, 68.0, 70.0, 72.0, 74.0, 76.0, 78.0, 80.0], [28.0], 0.6, STEP, ssp=ssp)
@@ -133,7 +134,7 @@ def test_sweep_survives_a_killed_worker_without_recomputing_finished_runs(ssp, t
         after = set(client.run(os.getpid, on_error="ignore").values())
         assert victim not in after
     assert [r["key"] for r in records] == [s.key for s in specs]
-    # every run has its result; at the 2 ms step of these tests the monitor calls them inaccurate
+    # every run has its result, with one of the sweep's statuses (at this 2 ms step: inaccurate)
     assert all(r["status"] in sweep.RESULT_STATUSES for r in records)
     counts = collections.Counter(sweep.computed_log(cache))
     assert all(n <= 1 for n in counts.values()), f"a run was computed twice: {counts}"
