@@ -35,6 +35,8 @@ from nibble.fmu_run import simulate_fmu
 from nibble.nvh import SUMMARY_VARIABLES, nibble_summary
 from nibble.signals import harmonic_amplitude
 
+pytestmark = pytest.mark.slow  # three 2 s front-corner runs
+
 REPO = Path(__file__).resolve().parents[2]
 SPEED = 33.528  # 75 mph, the tire's default speed input
 R = 0.38195

@@ -29,7 +29,8 @@ from master.simulation import run as master_run
 from nibble.engines import run_ssp_with
 from nibble.nvh import SUMMARY_VARIABLES, nibble_summary
 
-pytestmark = pytest.mark.interop  # libcosim and Ecos run the front corner
+# libcosim and Ecos run the front corner, seconds-long runs
+pytestmark = [pytest.mark.interop, pytest.mark.slow]
 
 STOP = 0.3
 STEP = 1e-3

@@ -74,6 +74,7 @@ MODELS = ("Tire", "Suspension", "Steering")
 RUNS = 10
 
 
+@pytest.mark.slow
 def test_plain_fmpy_process_exits_0_ten_times_in_a_row(
     tmp_path: Path, fmu_path: Callable[[str], Path]
 ) -> None:

@@ -21,6 +21,8 @@ import pytest
 from master.simulation import run
 from nibble.nvh import SUMMARY_VARIABLES, nibble_summary
 
+pytestmark = pytest.mark.slow  # FMPy runs of the whole archive
+
 REPO = Path(__file__).resolve().parents[2]
 STEP, STOP = 1e-3, 4.0
 

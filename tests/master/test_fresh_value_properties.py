@@ -62,6 +62,7 @@ def _scaled(name: str) -> st.SearchStrategy:
 PHYSICAL = ("a.m1", "a.k1", "a.c1", "b.m2", "b.k2", "b.c2", "b.kc")
 
 
+@pytest.mark.slow
 @settings(max_examples=10)
 @given(
     physical=st.fixed_dictionaries({name: _scaled(name) for name in PHYSICAL}),

@@ -110,6 +110,7 @@ def test_iterative_scheme_converges_to_the_monolithic_solution_of_the_held_equat
     assert 2 <= stats.max <= 10 and 1.5 < stats.mean < 8
 
 
+@pytest.mark.slow
 def test_iterative_scheme_is_second_order_and_more_accurate_than_explicit_gauss_seidel(toy_ssp):
     orders, errors = _observed_orders(toy_ssp, "iterative", "linear")
     assert np.all((orders > 1.9) & (orders < 2.1)), orders

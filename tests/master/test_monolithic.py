@@ -1,6 +1,7 @@
 """The monolithic reference reproduces an exactly solvable coupled system, algebraic loop included."""
 
 import numpy as np
+import pytest
 from scipy.linalg import expm
 
 from fmus.common.integrate import advance
@@ -62,6 +63,7 @@ class Coupler(UnitModel):
         return advance(lambda t, x: self.derivatives(t, x, u), None, t, x, dt, 1e-4)
 
 
+@pytest.mark.slow
 def test_monolithic_matches_exact_linear_solution():
     a, b = MassOnSpring(), Coupler()
     connections = [

@@ -25,6 +25,7 @@ def _c_unit(package: str) -> codegen_c.CUnit:
     return importlib.import_module(f"{package}.derive").c_unit()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("unit", native_build.native_units(), ids=lambda u: u.model_identifier)
 def test_generated_c_on_disk_is_a_fresh_derivation(unit):
     """Each unit's derive.py writes its C (c_unit) beside its generated.py."""

@@ -158,6 +158,7 @@ def test_a_process_without_python_loads_steps_and_frees_two_instances_and_exits_
     assert all(math.isfinite(v) for v in values[0].values())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", NATIVE_MODELS)
 def test_the_shipped_sources_rebuild_the_same_binary_behaviour(native_fmu, fmi_host, model, tmp_path):
     """sources/ holds all the C: compiled with the command of BUILD.txt it gives the same numbers."""

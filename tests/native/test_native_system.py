@@ -62,6 +62,7 @@ CONTRACT = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("algorithm", "duration"), [("jacobi", 1.0), ("gauss-seidel", 5.0), ("iterative", 0.25)]
 )

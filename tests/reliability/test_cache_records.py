@@ -16,6 +16,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # a sweep through the nibble command per module
+
 REPO = Path(__file__).resolve().parents[2]
 SWEEP = ["--imbalances-g", "28", "--duration", "0.2", "--runup", "none", "--workers", "0"]
 

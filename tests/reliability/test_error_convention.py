@@ -191,6 +191,7 @@ def _just_outside(kind: str, value: float, bound: str) -> float:
     return math.nextafter(value, -math.inf if bound == "min" else math.inf)
 
 
+@pytest.mark.slow
 def test_each_units_declared_limits_are_what_it_enforces(cli, tmp_path, build):
     bare = _without_declared_limits(build, tmp_path, "bare")
     declared = {(c, n, b): _declared(build, c, n, b) for c, n, b in SAMPLE}

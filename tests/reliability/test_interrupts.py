@@ -61,6 +61,7 @@ def test_a_second_ctrl_c_stops_at_once(start, tmp_path):
     assert not csv_status(out).startswith(("running", "complete", "failed"))
 
 
+@pytest.mark.slow
 def test_an_in_process_sweep_stops_and_does_not_cache_the_interrupted_run(start, cli, tmp_path):
     out = tmp_path / "sweep"
     cache = out / "cache"
@@ -82,6 +83,7 @@ def test_an_in_process_sweep_stops_and_does_not_cache_the_interrupted_run(start,
     assert f"3 runs ({3 - cached} computed, {cached} cached" in done.stdout, done.stdout
 
 
+@pytest.mark.slow
 def test_a_dask_sweep_stops_on_ctrl_c_to_its_whole_process_group(start, tmp_path):
     """The workers get the Ctrl-C too: they ignore it and the client stops the sweep."""
     out = tmp_path / "sweep"

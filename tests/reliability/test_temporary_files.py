@@ -25,6 +25,7 @@ def _rows(path: Path) -> int:
         return sum(1 for line in f if not line.startswith(b"#")) - 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("arguments", "code"),
     [
@@ -96,6 +97,7 @@ def test_a_run_stopped_half_way_leaves_nothing_in_tmpdir(start, tmp_path, number
     assert _left_behind(run.tmpdir) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", ["0", "1"], ids=["in-process", "Dask"])
 def test_a_sweep_stopped_half_way_leaves_nothing_in_tmpdir(start, tmp_path, workers):
     out = tmp_path / "sweep"

@@ -37,6 +37,7 @@ SAMPLED = [
 STEP = 2.5e-4
 
 
+@pytest.mark.slow
 @settings(max_examples=8)
 @given(
     parameters=scaled_parameters(SteeringModel, SAMPLED),

@@ -79,6 +79,7 @@ def _canned_block(ratio_gs: float, step: float = 1e-3) -> dict:
     return {"rows": rows, "problems": {}, "step_s": step, "steps": 100, "repeats": 1}
 
 
+@pytest.mark.slow
 def test_the_bench_writes_the_file_marks_targets_and_times_no_stale_fmu(reference, tmp_path, monkeypatch):
     native_dir = tmp_path / "dist" / "native"
     native_dir.mkdir(parents=True)
@@ -149,6 +150,7 @@ def test_markdown_gives_every_figure_beside_its_target_and_the_reason_when_misse
     assert "Not measured" not in text
 
 
+@pytest.mark.slow
 @pytest.mark.interop
 def test_the_trivial_c_floor_has_the_real_interface_and_runs_in_our_master_and_the_engines(
     reference, tmp_path

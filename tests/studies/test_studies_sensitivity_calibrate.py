@@ -14,6 +14,8 @@ from nibble.defaults import DEFAULT_SYSTEM
 from nibble.studies import calibrate, sensitivity
 from nibble.studies import cases as studies
 
+pytestmark = pytest.mark.slow  # studies of many runs
+
 STEP = 2e-3
 
 

@@ -122,6 +122,7 @@ def _sweep_killing_a_worker(client, specs, cache: Path, victim: int, finished: i
     return outcome["records"], finished_before_kill
 
 
+@pytest.mark.slow
 @pytest.mark.cluster
 def test_sweep_survives_a_killed_worker_without_recomputing_finished_runs(ssp, tmp_path):
     cache = tmp_path / "cache"
@@ -193,6 +194,7 @@ def test_parse_range():
         sweep.parse_range("60:55:1")
 
 
+@pytest.mark.slow
 def test_a_sweep_on_one_worker_survives_its_restart(ssp, tmp_path):
     """The only worker holds the only copy of the scattered archive: when it dies (the nanny
     starts a new one) the runs still to do lose their input; the client ships the archive again

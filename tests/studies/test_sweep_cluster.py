@@ -24,6 +24,8 @@ import pytest
 from nibble import cli, sweep
 from nibble.defaults import REPO
 
+pytestmark = pytest.mark.slow  # a Dask cluster per test
+
 SWEEP = [
     "--speeds-mph",
     "70,76",

@@ -44,6 +44,7 @@ def _damper_power(m: SuspensionModel, x: np.ndarray) -> float:
     return p.Csp * spring_rate**2 + p.Cuca * qd[1] ** 2 + p.Clca * qd[3] ** 2 + p.Ctr * tie_rod_rate**2
 
 
+@pytest.mark.slow
 @settings(max_examples=6)
 @given(
     parameters=scaled_parameters(SuspensionModel, SAMPLED),

@@ -19,6 +19,8 @@ from fmus.suspension import derive, derive_mechanics
 from fmus.suspension import generated as gen
 from fmus.suspension.equations import SuspensionModel
 
+pytestmark = pytest.mark.slow  # sympy.physics.mechanics derivations
+
 TOL = 1e-9  # max |difference| / max |generated| of each matrix
 INERTIA = ("M_UA", "M_LA", "M_SP", "M_wheel", "Ixx_ua", "Ixx_la", "Ib_xx", "Ib_yy", "Ib_zz")
 INERTIA += ("Ib_xy", "Ib_xz", "Ib_yz", "g")

@@ -116,6 +116,7 @@ def test_a_connector_naming_no_fmu_variable_fails_before_simulating(front_corner
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_cosimulation_converges_to_the_monolithic_reference(front_corner):
     system = load_system(front_corner)
     parameters = {IMBALANCE: 0.028}

@@ -13,6 +13,8 @@ from fmus.tire import derive
 from fmus.tire import generated as gen
 from fmus.tire.equations import TireModel
 
+pytestmark = pytest.mark.slow  # the sympy derivation
+
 GENERATED = pathlib.Path(gen.__file__)
 
 
