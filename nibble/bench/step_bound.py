@@ -22,11 +22,11 @@ from typing import Any
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
+from fmus.packaging.native_fmu import native_units
 from fmus.registry import Unit, unit
 from master.execution import open_fmu
 
-from ..defaults import DIST, REPO
-from ..native_build import NATIVE_DIST, native_units
+from ..defaults import DIST, NATIVE_DIST, REPO
 from ..results_io import write_text_atomic
 
 TARGET_S = 0.5

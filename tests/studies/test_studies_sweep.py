@@ -122,6 +122,8 @@ def _sweep_killing_a_worker(client, specs, cache: Path, victim: int, finished: i
     return outcome["records"], finished_before_kill
 
 
+@pytest.mark.slow
+@pytest.mark.cluster
 def test_sweep_survives_a_killed_worker_without_recomputing_finished_runs(ssp, tmp_path):
     cache = tmp_path / "cache"
     specs = sweep.sweep_specs([66.0, 68.0, 70.0, 72.0, 74.0, 76.0, 78.0, 80.0], [28.0], 0.6, STEP, ssp=ssp)
@@ -133,16 +135,24 @@ def test_sweep_survives_a_killed_worker_without_recomputing_finished_runs(ssp, t
         after = set(client.run(os.getpid, on_error="ignore").values())
         assert victim not in after
     assert [r["key"] for r in records] == [s.key for s in specs]
-    # every run has its result; at the 2 ms step of these tests the monitor calls them inaccurate
+    # every run has its result, with one of the sweep's statuses (at this 2 ms step: inaccurate)
     assert all(r["status"] in sweep.RESULT_STATUSES for r in records)
     counts = collections.Counter(sweep.computed_log(cache))
     assert all(n <= 1 for n in counts.values()), f"a run was computed twice: {counts}"
     for key in finished_before_kill:
         assert counts[key] == 1
     assert set(counts) | {r["key"] for r in records if r["cached"]} >= {s.key for s in specs}
-    # Results are the model's: amplitudes rise with speed below the resonance, all finite.
-    sw = [r["summary"]["sw_acc_deg_s2"] for r in records]
-    assert all(math.isfinite(v) and v > 0 for v in sw)
+    # Results are the model's. The rim weight's force is m RH Omega^2: the fore-aft hub force rises
+    # with speed squared (80 vs 66 mph: x1.47, asserted to 10 %); the wheel order (12.3-14.9 Hz)
+    # climbs towards the corner's toe mode (14.7-15 Hz, PHYSICS_NOTES.md section 4), so the
+    # tie-rod force and SW acceleration rise at every step of speed (asserted).
+    summaries = [r["summary"] for r in records]
+    for name in ("fx_hub_n", "tie_rod_force_lbf", "sw_acc_deg_s2"):
+        values = [s[name] for s in summaries]
+        assert all(math.isfinite(v) and v > 0 for v in values), name
+        assert all(b > a for a, b in zip(values, values[1:], strict=False)), (name, values)
+    hub = summaries[-1]["fx_hub_n"] / summaries[0]["fx_hub_n"]
+    assert hub == pytest.approx((80.0 / 66.0) ** 2, rel=0.1)
 
 
 def test_runup_spectrogram_amplitude_and_order_on_a_synthetic_signal():
@@ -184,6 +194,7 @@ def test_parse_range():
         sweep.parse_range("60:55:1")
 
 
+@pytest.mark.slow
 def test_a_sweep_on_one_worker_survives_its_restart(ssp, tmp_path):
     """The only worker holds the only copy of the scattered archive: when it dies (the nanny
     starts a new one) the runs still to do lose their input; the client ships the archive again

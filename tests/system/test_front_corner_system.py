@@ -55,7 +55,9 @@ def test_checked_in_system_is_what_the_units_declare(tmp_path):
 
 def test_system_files_are_valid_ssp_1_0():
     validate_ssd_schema(SSP_DIR / "SystemStructure.ssd")
-    for ssv in (SSP_DIR / "resources").rglob("*.ssv"):
+    parameter_sets = sorted((SSP_DIR / "resources").rglob("*.ssv"))
+    assert parameter_sets  # the loop below checks something
+    for ssv in parameter_sets:
         validate_ssv_schema(ssv)
 
 
@@ -114,6 +116,7 @@ def test_a_connector_naming_no_fmu_variable_fails_before_simulating(front_corner
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_cosimulation_converges_to_the_monolithic_reference(front_corner):
     system = load_system(front_corner)
     parameters = {IMBALANCE: 0.028}

@@ -9,6 +9,8 @@ Coupling: a.v1 -> b.v1 (velocity), b.F -> a.F (coupling-spring force on mass 1).
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -34,21 +36,27 @@ PARAMETERS = {
 
 
 def build_toy_fmus(dest: Path, state: bool = True) -> dict[str, Path]:
-    """Both toy FMUs in ``dest``; ``state``: with fmi2Get/SetFMUstate (the iterative scheme's need)."""
+    """Both toy FMUs in ``dest``; ``state``: with fmi2Get/SetFMUstate (the iterative scheme's need).
+
+    Built in a child process: once a pythonfmu FMU has run in a process, its resources/ (a copy of
+    pythonfmu without the builder's binaries) come first on sys.path, and a builder imported after
+    that packs FMUs without their shared library."""
+    dest = Path(dest)
+    subprocess.run([sys.executable, str(Path(__file__).resolve()), str(dest), str(int(state))], check=True)
+    return {name: dest / f"{name}.fmu" for name in ("ToyMassA", "ToyMassB")}
+
+
+def _build_toy_fmus_here(dest: Path, state: bool) -> None:
     from pythonfmu.builder import FmuBuilder
 
-    fmus = {}
-    for name, script in (("ToyMassA", "toy_mass_a.py"), ("ToyMassB", "toy_mass_b.py")):
-        fmus[name] = Path(
-            FmuBuilder.build_FMU(
-                TOY_DIR / script,
-                project_files=[TOY_DIR / "toy_variables.py"],
-                dest=dest,
-                canGetAndSetFMUstate=state,
-                canSerializeFMUstate=state,
-            )
+    for script in ("toy_mass_a.py", "toy_mass_b.py"):
+        FmuBuilder.build_FMU(
+            TOY_DIR / script,
+            project_files=[TOY_DIR / "toy_variables.py"],
+            dest=dest,
+            canGetAndSetFMUstate=state,
+            canSerializeFMUstate=state,
         )
-    return fmus
 
 
 def toy_components(unit_of_force: str = "N", b_input_name: str = "v1"):
@@ -135,6 +143,17 @@ def exact_solution(times: np.ndarray, p: dict = PARAMETERS) -> np.ndarray:
     return np.array([expm(A * t) @ x0 for t in times])
 
 
+def step_matrices(h: float, p: dict = PARAMETERS) -> tuple[np.ndarray, np.ndarray]:
+    """Exact one-step maps of the two FMUs with their input held (cc = 0):
+    [x1, v1, F] -> [x1, v1] of ToyMassA and [x2, v2, elongation, v1] -> [x2, v2, elongation] of
+    ToyMassB (rows of the matrix exponentials; their output F is kc * elongation)."""
+    m1, k1, c1 = p["a.m1"], p["a.k1"], p["a.c1"]
+    m2, k2, c2, kc = p["b.m2"], p["b.k2"], p["b.c2"], p["b.kc"]
+    phi_a = expm(np.array([[0, 1, 0], [-k1 / m1, -c1 / m1, 1 / m1], [0, 0, 0]]) * h)
+    phi_b = expm(np.array([[0, 1, 0, 0], [-k2 / m2, -c2 / m2, -kc / m2, 0], [0, 1, 0, -1], [0, 0, 0, 0]]) * h)
+    return phi_a, phi_b
+
+
 def monolithic_held_solution(
     h: float, n_steps: int, w_old: float, w_new: float, p: dict = PARAMETERS
 ) -> np.ndarray:
@@ -144,10 +163,8 @@ def monolithic_held_solution(
 
     Returns rows [x1, v1, x2, v2, F] at t = 0, h, ..., n_steps*h. Only for cc = 0."""
     assert p["b.cc"] == 0.0
-    m1, k1, c1 = p["a.m1"], p["a.k1"], p["a.c1"]
-    m2, k2, c2, kc = p["b.m2"], p["b.k2"], p["b.c2"], p["b.kc"]
-    phi_a = expm(np.array([[0, 1, 0], [-k1 / m1, -c1 / m1, 1 / m1], [0, 0, 0]]) * h)
-    phi_b = expm(np.array([[0, 1, 0, 0], [-k2 / m2, -c2 / m2, -kc / m2, 0], [0, 1, 0, -1], [0, 0, 0, 0]]) * h)
+    kc = p["b.kc"]
+    phi_a, phi_b = step_matrices(h, p)
     x1, v1, x2, v2, e = (
         p["a.x1_start"],
         p["a.v1_start"],
@@ -171,3 +188,7 @@ def monolithic_held_solution(
         F = kc * e
         rows.append([x1, v1, x2, v2, F])
     return np.array(rows)
+
+
+if __name__ == "__main__":
+    _build_toy_fmus_here(Path(sys.argv[1]), bool(int(sys.argv[2])))
