@@ -8,7 +8,7 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
-from .defaults import DEFAULT_SYSTEM, NATIVE_SYSTEM, REPO
+from .defaults import DEFAULT_SYSTEM, NATIVE_SYSTEM, REPO, mph
 
 #: Exit statuses of every command (README, "Safety and failure behaviour"): a run that failed or
 #: diverged (or a check that found problems), and bad input. Interrupted: 128 + the signal number.
@@ -16,8 +16,6 @@ EXIT_RUN_FAILED, EXIT_BAD_INPUT = 1, 2
 
 
 def _tire_limits() -> tuple[tuple[float, float], float]:
-    from scipy.constants import mph
-
     from fmus.common.roles import MAX_IMBALANCE_KG, MAX_SPEED_M_S
 
     return (0.0, MAX_SPEED_M_S / mph), 1e3 * MAX_IMBALANCE_KG

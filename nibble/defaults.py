@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from scipy.constants import lbf, mph
+from fmus.common.tables import lbf, mph
 
 __all__ = ["lbf", "mph"]
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.signal import welch
 
 
 def harmonic_amplitude(time: np.ndarray, signal: np.ndarray, frequency: float) -> float:
@@ -25,6 +24,8 @@ def power_spectrum(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Welch power spectral density of a uniformly sampled signal (Hann segments of at most
     ``segment`` samples, mean removed); frequencies above ``max_hz`` are dropped."""
+    from scipy.signal import welch  # here, not at import: scipy.signal takes ~1 s to import
+
     dt = float(np.median(np.diff(time)))
     f, psd = welch(signal, fs=1.0 / dt, nperseg=min(segment, len(signal)), window="hann", detrend="constant")
     if max_hz is not None:

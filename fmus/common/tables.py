@@ -23,9 +23,15 @@ from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
 
-from scipy.constants import lbf, mph
-
 from .variables import Param, Signal
+
+# Unit constants as scipy.constants defines them, operation for operation (the same bits, so the
+# derived values and the generated C do not change), without the half second its import takes:
+# the international inch, foot, yard and mile, the avoirdupois pound (7000 grains) and standard
+# gravity (both exact by definition, NIST SP 811 B.8).
+_FOOT = 12 * 0.0254
+mph = 1760 * (3 * _FOOT) / (60 * 60.0)  # m/s per mile per hour
+lbf = 7000 * 64.79891e-6 * 9.80665  # N per pound-force
 
 #: Conversions a default may name (value in SI per unit named).
 CONVERSIONS: Mapping[str, float] = {"lbf": lbf, "mm": 1e-3, "mph": mph}
