@@ -1,252 +1,219 @@
-"""Observers: record the time series of a run, in memory and streamed to a CSV file.
+"""Observers: the rows of a run, gathered a chunk at a time and handed to sinks (memory, a file).
 
-Columns are ``time`` plus ``component.variable`` (component names from the SSD).
-
-CSV format (`CsvRecorder` writes it, `read_csv` reads it back, skipping ``#`` lines)::
-
-    # status: complete
-    time,tire.Fx_hub,...
-    0.0,...
-
-The first line is the run's status: ``running`` while the run is under way (rows are streamed
-to the file as they are computed, a block of `CsvRecorder.BLOCK` rows at a time, so memory does
-not grow with the simulated duration), then
-``complete``, or ``inaccurate``, ``diverged``, ``failed``, ``interrupted`` followed by ``:`` and
-the reason. The line has a fixed width so that it is rewritten in place when the run ends;
-a file whose first line still says ``running`` belongs to a run that was killed. Beside the
-CSV, ``<name>.csv.json`` holds the same status as JSON (``status``, ``reason``, ``rows``,
-``last_time``, ``columns`` and what the run adds, e.g. the coupling error), written
-atomically when the run ends and removed when a new run starts at that path.
+One row per step: the time and every recorded variable. `Recorder` copies the bytes of the
+FMUs' read buffers into a chunk (``master.coupling.Coupling.raw_layout``: a copy per instance
+and step, no float made in Python) and hands each full chunk of `CHUNK_ROWS` rows, as one 2-D
+array, to its sinks: `MemorySink` (the arrays of `master.simulation.Result`), a file of
+`master.series_files` (CSV or NPY, streamed: memory does not grow with the simulated duration),
+and whatever else the caller adds (anything with the `Sink` methods, e.g. a summary computed as
+the run goes). Nothing is opened before the run starts stepping: a run refused before leaves
+every file as it was.
 """
 
 from __future__ import annotations
 
-import csv
-import json
-from collections.abc import Callable, Mapping
+import contextlib
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
-from .atomic import atomic_path
+from .series_files import (
+    STATUS_LINE_BYTES,
+    STATUSES,
+    CsvContent,
+    SeriesFile,
+    read_csv,
+    read_status,
+    series_file,
+    status_path,
+    status_text,
+    write_csv,
+)
+
+__all__ = [
+    "CHUNK_ROWS",
+    "STATUSES",
+    "STATUS_LINE_BYTES",
+    "CsvContent",
+    "MemorySink",
+    "Output",
+    "ProgressThrottle",
+    "Recorder",
+    "Sink",
+    "read_csv",
+    "read_status",
+    "status_path",
+    "status_text",
+    "write_csv",
+]
 
 ProgressCallback = Callable[[int, int, float], None]  # (steps done, steps total, time)
 
-#: Bytes reserved for the status line (with its newline): rewritten in place at the end.
-STATUS_LINE_BYTES = 512
-STATUSES = ("complete", "inaccurate", "diverged", "failed", "interrupted")
+#: Rows gathered before they are handed to the sinks (~1.3 MB for 40 columns).
+CHUNK_ROWS = 4096
 
 
-class ArrayRecorder:
-    """Keeps rows of (time, values...) in a preallocated array; rows are gathered as lists and
-    copied into it a block at a time (a row assignment per step costs more than the step)."""
+class Sink(Protocol):
+    """Receives a run's rows: `start` when it starts stepping, `write` per chunk, `finish` once."""
 
-    BLOCK = 512
+    def start(self, columns: Sequence[str]) -> None: ...
 
-    def __init__(self, columns: list[str], capacity: int) -> None:
+    def write(self, first: int, time: np.ndarray, rows: np.ndarray) -> None:
+        """Rows ``first``, ``first + 1``, ... (0: the start row); ``rows`` is not kept by the caller."""
+
+    def finish(self, status: str, reason: str | None, extra: Mapping[str, Any]) -> None: ...
+
+
+@dataclass(frozen=True)
+class Output:
+    """A file for a run's time series: CSV, or NPY for a ``.npy`` suffix (master.series_files);
+    every ``every``-th step (the start row and the last always), the recorded ``columns`` to
+    keep (None: all), and ``companions``: files of an earlier run at this place (a summary, a
+    plot) removed when the run starts stepping, with the file's own status sidecar."""
+
+    path: Path
+    every: int = 1
+    columns: tuple[str, ...] | None = None
+    companions: tuple[Path, ...] = ()
+
+    def sink(self) -> SeriesFile:
+        return series_file(self.path, self.every, self.columns, self.companions)
+
+
+class MemorySink:
+    """Keeps every row (the arrays of a run's `Result`)."""
+
+    def __init__(self) -> None:
+        self.columns: list[str] = []
+        self._chunks: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def start(self, columns: Sequence[str]) -> None:
         self.columns = list(columns)
-        self._data = np.full((capacity, len(self.columns) + 1), np.nan)
-        self._rows = 0  # rows in _data
-        self._pending: list[list[float]] = []
 
-    def record(self, time: float, values: list[float]) -> None:
-        pending = self._pending
-        pending.append([time, *values])
-        if len(pending) >= self.BLOCK:
-            self._flush()
+    def write(self, first: int, time: np.ndarray, rows: np.ndarray) -> None:
+        self._chunks.append((time.copy(), rows.copy()))
 
-    def _flush(self) -> None:
-        pending = self._pending
-        if not pending:
-            return
-        end = self._rows + len(pending)
-        while end > len(self._data):  # more rows than planned: grow geometrically
-            grown = max(1, len(self._data))
-            self._data = np.vstack([self._data, np.full((grown, self._data.shape[1]), np.nan)])
-        self._data[self._rows : end] = pending
-        self._rows = end
-        self._pending = []
-
-    def __len__(self) -> int:
-        return self._rows + len(self._pending)
+    def finish(self, status: str, reason: str | None, extra: Mapping[str, Any]) -> None:
+        return None
 
     def arrays(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        self._flush()
-        data = self._data[: self._rows]
-        return data[:, 0].copy(), {name: data[:, i + 1].copy() for i, name in enumerate(self.columns)}
+        if not self._chunks:
+            return np.empty(0), {name: np.empty(0) for name in self.columns}
+        time = np.concatenate([t for t, _ in self._chunks])
+        table = np.concatenate([r for _, r in self._chunks])
+        self._chunks = [(time, table)]
+        return time.copy(), {name: table[:, i].copy() for i, name in enumerate(self.columns)}
 
 
-class BufferRecorder:
-    """Keeps the rows of a run whose recorded variables are Reals read into ctypes buffers
-    (``master.coupling.Coupling.raw_layout``): each step copies the buffers' bytes, and the
-    floats are made once, by numpy, when the arrays are asked for. `record` takes explicit rows
-    (the start row) before the first `record_buffers`."""
+class Recorder:
+    """Gathers rows into chunks and hands them to ``sinks`` (see the module docstring)."""
 
-    def __init__(self, columns: list[str], layout: list[tuple[memoryview, int, int]]) -> None:
+    def __init__(self, columns: Sequence[str], sinks: Sequence[Sink], chunk_rows: int = CHUNK_ROWS) -> None:
         self.columns = list(columns)
-        self._layout = [entry for entry in layout if entry[2] > entry[1]]  # those with recorded values
-        layout = self._layout
-        self._explicit = ArrayRecorder(columns, 1)
+        self.sinks = list(sinks)
+        self.chunk_rows = chunk_rows
+        self.rows = 0  # rows handed to the sinks
         self._times: list[float] = []
-        self._bytes = [bytearray() for _ in layout]
-        self._pairs = [(data, view) for data, (view, _, _) in zip(self._bytes, layout, strict=True)]
-        if sum(size - count for _, count, size in layout) != len(self.columns):
-            raise ValueError("the buffers' recorded values are not the columns")
+        self._data = bytearray()  # the chunk's rows as float64 bytes (buffer layout)
+        self._values: list[list[float]] = []  # ... or as lists (no buffer layout)
+        self._started = False
+        self.failure: OSError | None = None  # the first write a sink refused
 
-    def record(self, time: float, values: list[float]) -> None:
+    def start(
+        self,
+        time: float,
+        first: Sequence[float],
+        layout: Sequence[tuple[memoryview, int, int]] | None,
+        row: Callable[[], list],
+    ) -> Callable[[float], None]:
+        """Start the sinks (files are opened now), take the start row; returns the per-step
+        ``record(time)``: it copies the read buffers of ``layout`` (each ``(bytes, linked
+        outputs, size)``: the recorded values follow the linked outputs), or calls ``row()``
+        when there is no layout (a variable that is not a Real)."""
+        for sink in self.sinks:
+            sink.start(self.columns)
+        self._started = True
+        times, chunk_rows, flush = self._times, self.chunk_rows, self.flush
+        self._values.append([float(v) for v in first])
+        times.append(time)
+        if layout is None or sum(size - count for _, count, size in layout) != len(self.columns):
+            values = self._values
+
+            def record_values(t: float) -> None:
+                values.append(row())
+                times.append(t)
+                if len(times) >= chunk_rows:
+                    flush()
+
+            return record_values
+        self._flush_values()
+        extend = self._data.extend
+        views = [view[8 * count : 8 * size] for view, count, size in layout if size > count]
+
+        def record(t: float) -> None:
+            for view in views:
+                extend(view)
+            times.append(t)
+            if len(times) >= chunk_rows:
+                flush()
+
+        return record
+
+    def _flush_values(self) -> None:
+        """Rows gathered as lists (the start row) go to the sinks on their own."""
+        if self._values:
+            table = np.array(self._values, dtype=float).reshape(len(self._values), len(self.columns))
+            self._hand_on(np.array(self._times[: len(table)]), table)
+            del self._times[: len(table)]
+            self._values.clear()
+
+    def flush(self) -> None:
+        """Hand the rows gathered so far to the sinks."""
+        if not self._started:
+            return
+        if self._values:
+            self._flush_values()
+            return
         if self._times:
-            raise ValueError("explicit rows come before the rows of the buffers")
-        self._explicit.record(time, values)
+            n = len(self._times)
+            table = np.frombuffer(self._data, dtype=np.float64).reshape(n, len(self.columns)).copy()
+            del self._data[:]
+            time = np.array(self._times)
+            self._times.clear()
+            self._hand_on(time, table)
 
-    def record_buffers(self, time: float) -> None:
-        for data, view in self._pairs:
-            data.extend(view)
-        self._times.append(time)
-
-    def __len__(self) -> int:
-        return len(self._explicit) + len(self._times)
-
-    def arrays(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        time, columns = self._explicit.arrays()
-        rows = len(self._times)
-        parts = [
-            np.frombuffer(data, dtype=np.float64, count=rows * size).reshape(rows, size)[:, count:]
-            for data, (_, count, size) in zip(self._bytes, self._layout, strict=True)
-        ]
-        table = np.hstack(parts) if parts else np.empty((rows, 0))
-        time = np.concatenate([time, np.asarray(self._times, dtype=float)])
-        return time, {
-            name: np.concatenate([columns[name], table[:, i]]) for i, name in enumerate(self.columns)
-        }
-
-
-def status_path(csv_path: Path) -> Path:
-    return Path(csv_path).with_name(Path(csv_path).name + ".json")
-
-
-def status_text(status: str, reason: str | None) -> str:
-    """The status as the CSV's first line says it (without ``# status: ``), on one line."""
-    return status if status == "complete" or not reason else f"{status}: {' '.join(reason.split())}"
-
-
-class CsvRecorder:
-    """Streams rows to ``path`` (a block of rows at a time); `finish` writes the final status line
-    and the JSON sidecar."""
-
-    BLOCK = 256
-
-    def __init__(self, path: Path, columns: list[str]) -> None:
-        self.path = Path(path)
-        self.columns = list(columns)
-        self.rows = 0
-        self.last_time: float | None = None
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        status_path(self.path).unlink(missing_ok=True)  # an older run's status must not survive
-        self._file = self.path.open("w", newline="")
-        self._file.write(self._status_line("running"))
-        csv.writer(self._file, lineterminator="\n").writerow(["time", *self.columns])
-        self._lines: list[str] = []
-
-    @staticmethod
-    def _status_line(text: str) -> str:
-        line = f"# status: {text}"
-        if len(line) > STATUS_LINE_BYTES - 1:
-            line = line[: STATUS_LINE_BYTES - 4] + "..."
-        return line.ljust(STATUS_LINE_BYTES - 1) + "\n"
-
-    def record(self, time: float, values: list[float]) -> None:
-        """One row, written with the other rows of its block (every value as repr(float))."""
-        self._lines.append(",".join(map(repr, map(float, (time, *values)))))
-        self.rows += 1
-        self.last_time = float(time)
-        if len(self._lines) >= self.BLOCK:
-            self._write_lines()
-
-    def _write_lines(self) -> None:
-        if self._lines:
-            self._file.write("\n".join(self._lines) + "\n")
-            self._lines = []
+    def _hand_on(self, time: np.ndarray, table: np.ndarray) -> None:
+        """To every sink, also when one fails (its error is raised after, and again by `finish`)."""
+        first, self.rows = self.rows, self.rows + len(time)
+        failure = None
+        for sink in self.sinks:
+            try:
+                sink.write(first, time, table)
+            except OSError as error:
+                failure = failure or error
+        if failure is not None:
+            self.failure = self.failure or failure
+            raise failure
 
     def finish(self, status: str, reason: str | None = None, extra: Mapping[str, Any] | None = None) -> None:
-        """Close the file with its final status (in place) and write the sidecar atomically."""
-        if self._file.closed:
+        """Hand on what is left and finish every sink, also when a sink fails (its error is
+        raised after the others finished)."""
+        if not self._started:
             return
-        self._write_lines()
-        self._file.flush()
-        self._file.seek(0)
-        self._file.write(self._status_line(status_text(status, reason).encode("ascii", "replace").decode()))
-        self._file.close()
-        sidecar = {
-            "status": status,
-            "reason": None if status == "complete" else (" ".join(reason.split()) if reason else None),
-            "rows": self.rows,
-            "last_time": self.last_time,
-            "columns": ["time", *self.columns],
-            **dict(extra or {}),
-        }
-        with atomic_path(status_path(self.path)) as tmp:
-            tmp.write_text(json.dumps(sidecar, indent=2) + "\n")
-
-
-def write_csv(
-    path: Path,
-    time: np.ndarray,
-    columns: Mapping[str, np.ndarray],
-    status: str = "complete",
-    reason: str | None = None,
-) -> Path:
-    """Write whole arrays in the CSV format above (e.g. a monolithic reference)."""
-    names = list(columns)
-    recorder = CsvRecorder(path, names)
-    for i in range(len(time)):
-        recorder.record(float(time[i]), [float(columns[n][i]) for n in names])
-    recorder.finish(status, reason)
-    return Path(path)
-
-
-@dataclass
-class CsvContent:
-    status: str  # a status of STATUSES, "running" or "unknown"
-    reason: str | None
-    time: np.ndarray
-    columns: dict[str, np.ndarray]
-
-
-def read_status(path: Path) -> tuple[str, str | None]:
-    """The status line of a CSV written here: ``(status, reason)`` (``unknown`` without one)."""
-    with open(path, newline="") as f:
-        first = f.readline().strip()
-    if not first.startswith("#"):
-        return "unknown", None
-    text = first[1:].strip()
-    if not text.startswith("status:"):
-        return "unknown", None
-    status, _, reason = text[len("status:") :].strip().partition(":")
-    return status.strip(), reason.strip() or None
-
-
-def read_csv(path: Path) -> CsvContent:
-    """Read a CSV written by `CsvRecorder` (or any CSV with a time column), skipping '#' lines."""
-    status, reason = read_status(path)
-    rows: list[list[str]] = []
-    header: list[str] | None = None
-    with open(path, newline="") as f:
-        for line in f:
-            if line.startswith("#") or not line.strip():
-                continue
-            fields = next(csv.reader([line]))
-            if header is None:
-                header = fields
-            else:
-                rows.append(fields)
-    if header is None:
-        raise ValueError(f"{path}: no header line")
-    data = np.array(rows, dtype=float).reshape(len(rows), len(header))
-    columns = {name: data[:, i] for i, name in enumerate(header)}
-    time = columns.pop("time") if "time" in columns else np.arange(len(rows), dtype=float)
-    return CsvContent(status=status, reason=reason, time=time, columns=columns)
+        with contextlib.suppress(OSError):  # a file that cannot take the rows says so in its status
+            self.flush()
+        failure = self.failure
+        for sink in self.sinks:
+            try:
+                sink.finish(status, reason, dict(extra or {}))
+            except OSError as error:
+                failure = failure or error
+        self._started = False
+        if failure is not None:
+            raise failure
 
 
 class ProgressThrottle:
@@ -260,3 +227,8 @@ class ProgressThrottle:
     def __call__(self, done: int, time: float) -> None:
         if self.callback is not None and (done % self.every == 0 or done == self.total):
             self.callback(done, self.total, time)
+
+
+def as_output(out: Path | str | Output) -> Output:
+    """``out_csv`` of a run as an `Output` (a path: every step, every recorded column)."""
+    return out if isinstance(out, Output) else Output(Path(out))

@@ -13,6 +13,7 @@ A run ends with one status (`Result.status`, the CSV's first line, its JSON side
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import tempfile
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -23,11 +24,11 @@ from typing import Any
 import numpy as np
 
 from .algorithms import EXTRAPOLATION_ORDERS, DivergenceGuard, IterationStats, make_algorithm
-from .coupling import Coupling
 from .errors import MasterError, ParameterError, RunInterruptedError, SimulationError
 from .execution import CallHook, Execution, Variable
 from .monitor import DEFAULT_ENERGY_TOLERANCE, EnergyMonitor, RangeMonitor, accuracy_verdict
-from .observers import ArrayRecorder, BufferRecorder, CsvRecorder, ProgressCallback, ProgressThrottle
+from .observers import MemorySink, Output, ProgressCallback, ProgressThrottle, Recorder, Sink, as_output
+from .series_files import SeriesFile
 from .ssp import System, load_system
 from .startup import initialize, time_grid
 
@@ -82,8 +83,10 @@ class RunOptions:
         unless record_connected=False. A connected input's value at t_{n+1} is its end-of-step
         value (with refresh_outputs; else the value it held over [t_n, t_{n+1}]); an input
         driven by `inputs` shows the value it held over [t_n, t_{n+1}].
-    out_csv: stream the time series there (see master.observers for the format).
-    keep_in_memory: also keep the time series in `Result` (False: only the CSV has them).
+    out_csv: stream the time series there: a path (CSV, or NPY for ``.npy``; master.series_files)
+        or a `master.observers.Output` (every n-th step, some of the columns, files to remove).
+    keep_in_memory: also keep the time series in `Result` (False: only the file has them).
+    listeners: more sinks of the rows (`master.observers.Sink`), e.g. a summary as the run goes.
     progress: called as progress(steps_done, steps_total, time).
     should_stop: asked after every step; a reason ends the run as interrupted.
     refresh_outputs: set each FMU's inputs to their end-of-step values before reading its
@@ -102,8 +105,9 @@ class RunOptions:
     parameter_set: str | None = None
     parameters: Mapping[str, Any] | None = None
     record: Sequence[str] | None = None
-    out_csv: Path | str | None = None
+    out_csv: Path | str | Output | None = None
     keep_in_memory: bool = True
+    listeners: Sequence[Sink] = ()
     progress: ProgressCallback | None = None
     should_stop: StopRequest | None = None
     inputs: InputFunction | None = None
@@ -208,46 +212,13 @@ def unset_inputs(execution: Execution, o: RunOptions) -> list[str]:
     ]
 
 
-class _Recorders:
-    """Where the rows go: memory, the CSV, or both. The CSV is opened by `start`, when the run
-    starts stepping: a run refused before (bad parameters, values at the start outside their
-    range) leaves out_csv as it was. Memory copies the read buffers' bytes when it can
-    (`BufferRecorder`)."""
-
-    def __init__(self, columns: list[str], n_rows: int, o: RunOptions) -> None:
-        self.columns = columns
-        self.memory: Any = ArrayRecorder(columns, n_rows if o.keep_in_memory else 0)
-        self.keep = o.keep_in_memory
-        self.path = None if o.out_csv is None else Path(o.out_csv)
-        self.csv: CsvRecorder | None = None
-
-    def start(self, coupling: Coupling, time: float, first: list[float]) -> Callable[[float], None]:
-        """Open the CSV, record the start row; returns the per-step ``record(time)``."""
-        if self.path is not None:
-            self.csv = CsvRecorder(self.path, self.columns)
-        layout = coupling.raw_layout() if self.keep else None
-        if layout is not None:
-            self.memory = BufferRecorder(self.columns, layout)
-        if self.keep:
-            self.memory.record(time, first)
-        if self.csv is not None:
-            self.csv.record(time, first)
-        memory, csv, row = self.memory, self.csv, coupling.row
-        if layout is not None and csv is None:
-            return memory.record_buffers
-        if layout is not None:
-            return lambda t: (memory.record_buffers(t), csv.record(t, row()))  # type: ignore[union-attr]
-        if self.keep and csv is not None:
-            return lambda t: (memory.record(t, values := row()), csv.record(t, values))
-        if self.keep:
-            return lambda t: memory.record(t, row())
-        if csv is not None:
-            return lambda t: csv.record(t, row())
-        return _discard
-
-
-def _discard(_time: float) -> None:
-    return None
+def _recorder(columns: list[str], o: RunOptions) -> tuple[Recorder, MemorySink, SeriesFile | None]:
+    """Where the rows go: memory (`keep_in_memory`), the file of `out_csv`, the `listeners`."""
+    memory = MemorySink()
+    output = None if o.out_csv is None else as_output(o.out_csv).sink()
+    sinks = [memory] if o.keep_in_memory else []
+    sinks += [output] if output is not None else []
+    return Recorder(columns, [*sinks, *o.listeners]), memory, output
 
 
 def _run_system(system: System, o: RunOptions) -> Result:
@@ -275,15 +246,17 @@ def _run_system(system: System, o: RunOptions) -> Result:
             )
         columns, recorded = _recorded_variables(execution, o.record_connected, o.record)
         throttle = ProgressThrottle(o.progress, n_steps)
-        recorders = _Recorders(columns, n_steps + 1, o)
+        recorder, memory, output = _recorder(columns, o)
         energy: EnergyMonitor | None = None
 
         def result(status: str, message: str | None, steps_done: int, error: float | None = None) -> Result:
-            time, data = recorders.memory.arrays()
+            with contextlib.suppress(OSError):  # a file that failed has said so already
+                recorder.flush()
+            time, data = memory.arrays()
             bonds = [] if energy is None else [e.report() for e in energy.energies]
             return Result(
                 time, data, status, message, scheme.name, o.extrapolation, h, steps_done, scheme.stats,
-                None if recorders.csv is None else recorders.csv.path, error, bonds,
+                None if output is None else output.path, error, bonds,
             )  # fmt: skip
 
         steps_done = 0
@@ -295,7 +268,7 @@ def _run_system(system: System, o: RunOptions) -> Result:
             first: list = []
             for instance in execution.instances:
                 first += instance.get_values(recorded[instance.name])
-            record = recorders.start(coupling, start, first)
+            record = recorder.start(start, first, coupling.raw_layout(), coupling.row)
             step, update = scheme.step, energy.update
             inputs, should_stop, window_start = o.inputs, o.should_stop, energy.window_start
             progress_every = throttle.every if o.progress is not None else 0
@@ -324,13 +297,13 @@ def _run_system(system: System, o: RunOptions) -> Result:
                 if not isinstance(error, (KeyboardInterrupt, RunInterruptedError)):
                     interrupted = RunInterruptedError(stop)
                     interrupted.partial_result = result(status, str(interrupted), steps_done)
-                    if recorders.csv is not None:
-                        recorders.csv.finish(status, str(interrupted), {"steps": steps_done})
+                    with contextlib.suppress(OSError):
+                        recorder.finish(status, str(interrupted), {"steps": steps_done})
                     raise interrupted from error
             message = str(error) or type(error).__name__
             partial = result(status, message, steps_done)
-            if recorders.csv is not None:
-                recorders.csv.finish(status, message.splitlines()[0], {"steps": steps_done})
+            with contextlib.suppress(OSError):  # the error being raised says more
+                recorder.finish(status, message.splitlines()[0], {"steps": steps_done})
             if isinstance(error, SimulationError):
                 error.partial_result = partial
             raise
@@ -343,6 +316,5 @@ def _run_system(system: System, o: RunOptions) -> Result:
             f"(largest final change {stats.worst_change:.3g} x tolerance)"
         )
     final = result(status, "; ".join(notes) or None, steps_done, coupling_error)
-    if recorders.csv is not None:
-        recorders.csv.finish(status, reason, {"coupling_error": coupling_error, "energy": final.energy})
+    recorder.finish(status, reason, {"coupling_error": coupling_error, "energy": final.energy})
     return final
