@@ -57,7 +57,9 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     from distributed import Client, LocalCluster
 
     if scheduler:
-        with Client(scheduler) as client:
+        from .scheduler import connect_client
+
+        with connect_client(scheduler) as client:  # a one-line error when no scheduler answers there
             yield client
         return
     n = workers or os.cpu_count() or 1
