@@ -86,6 +86,38 @@ def number_list(
     return parse
 
 
+def parse_overrides(pairs: list[str]) -> dict[str, float | int | bool]:
+    """``["tire.imbalance_mass=0.028", "suspension.lock_toe=true"]`` -> typed values."""
+    values: dict[str, float | int | bool] = {}
+    for pair in pairs:
+        name, sep, text = pair.partition("=")
+        if not sep or "." not in name:
+            raise ValueError(f"--set {pair!r}: expected component.variable=value")
+        lowered = text.strip().lower()
+        if lowered in ("true", "false"):
+            values[name.strip()] = lowered == "true"
+            continue
+        try:
+            value = int(text) if text.strip().lstrip("+-").isdigit() else float(text)
+        except ValueError:
+            raise ValueError(f"--set {pair!r}: {text!r} is not a number or true/false") from None
+        if not math.isfinite(value):
+            raise ValueError(f"--set {pair!r}: the value must be a finite number")
+        values[name.strip()] = value
+    return values
+
+
+def signal_names(text: str) -> tuple[str, ...]:
+    """``--record tire.Fx_hub,steering.sw_acc``: component.variable names, each once."""
+    names = tuple(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+    bad = [n for n in names if n.count(".") < 1 or n.startswith(".") or n.endswith(".")]
+    if not names or bad:
+        raise argparse.ArgumentTypeError(
+            f"--record = {text!r}: expected component.variable names separated by commas"
+        )
+    return names
+
+
 def runup(text: str) -> tuple[float, float, float] | None:
     """``--runup start_mph:end_mph:duration_s`` (speeds within the tire's range) or ``none``."""
     if text == "none":
@@ -115,34 +147,80 @@ def _shown(path: Path) -> str:
     return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
 
 
+#: The builds of the units (README, "Two builds"): the native C FMUs, the default when they are
+#: built, and the pythonfmu FMUs, the reference (plain-Python equations).
+BUILDS = ("native", "pythonfmu")
+#: Generation tools of each build's FMUs (the modelDescription's generationTool starts with it).
+GENERATION_TOOLS = {"nibble native_build": "native", "PythonFMU": "pythonfmu"}
+
+
 def add_system_arguments(p: argparse.ArgumentParser, option: str = "--ssp") -> None:
-    """The system a command runs: ``option`` (an SSP archive or SSD folder) or ``--native``, the
-    shorthand for the native FMUs' archive; argparse refuses both at once (exit status 2)."""
+    """The system a command runs: ``--build`` (default: native when built), ``--native`` (the
+    same as ``--build native``) or ``option`` (an SSP archive or SSD folder); argparse refuses
+    two of them at once (exit status 2)."""
     group = p.add_mutually_exclusive_group()
     group.add_argument(
         option,
         default=None,
         metavar="SSP",
-        help=f"system to run, an SSP archive or SSD folder (default: {_shown(DEFAULT_SYSTEM)})",
+        help="system to run, an SSP archive or SSD folder (default: the --build's front corner)",
     )
     group.add_argument(
-        "--native",
-        action="store_true",
-        help=f"run the native C FMUs: {_shown(NATIVE_SYSTEM)} (the same SSD and parameter sets as"
-        f" {_shown(DEFAULT_SYSTEM)}; built by `nibble build` with a C compiler)",
+        "--build",
+        choices=BUILDS,
+        default=None,
+        help=f"native: the C FMUs, {_shown(NATIVE_SYSTEM)} (the default when `nibble build` built them"
+        " with a C compiler; else the pythonfmu build, said so); pythonfmu: the reference build,"
+        f" {_shown(DEFAULT_SYSTEM)} (the same SSD and parameter sets)",
+    )
+    group.add_argument(
+        "--native", action="store_const", const="native", dest="build", help="the same as --build native"
     )
 
 
-def selected_system(path: str | None, native: bool) -> Path:
-    """The archive of :func:`add_system_arguments`' options; FileNotFoundError saying how to build
-    the native one when ``--native`` finds none."""
-    if not native:
-        return Path(path) if path is not None else DEFAULT_SYSTEM
-    if path is not None:  # argparse's group refuses it on the command line; a caller's bug here
-        raise ValueError(f"--native and a system path ({path}) exclude each other")
-    if not NATIVE_SYSTEM.exists():
+def selected_system(path: str | None, build: str | None) -> tuple[Path, str | None]:
+    """The archive of :func:`add_system_arguments`' options, and a note when the default build
+    (native) is not built and the pythonfmu one runs instead. FileNotFoundError, saying how to
+    build it, when ``--build native`` asks for a native archive that does not exist."""
+    if path is not None:
+        if build is not None:  # argparse's group refuses it on the command line; a caller's bug here
+            raise ValueError(f"--build {build} and a system path ({path}) exclude each other")
+        return Path(path), None
+    if build not in (None, *BUILDS):
+        raise ValueError(f"--build {build}: choose {' or '.join(BUILDS)}")
+    if build == "pythonfmu":
+        return DEFAULT_SYSTEM, None
+    if NATIVE_SYSTEM.exists():
+        return NATIVE_SYSTEM, None
+    how = "`nibble build` builds it when a C compiler is installed (it says so when there is none)"
+    if build == "native":
         raise FileNotFoundError(
-            f"--native: {_shown(NATIVE_SYSTEM)} does not exist; `nibble build` builds it when a C compiler"
-            " is installed (it says so when there is none), or run without --native (pythonfmu FMUs)"
+            f"--build native: {_shown(NATIVE_SYSTEM)} does not exist; {how}, or run --build pythonfmu"
         )
-    return NATIVE_SYSTEM
+    return DEFAULT_SYSTEM, (
+        f"the native FMUs are not built ({_shown(NATIVE_SYSTEM)} is missing; {how}): running the"
+        " pythonfmu build, the reference, about 100x slower per step"
+    )
+
+
+def build_of(system: object) -> str:
+    """Which build a loaded ``master.ssp.System`` runs: ``native``, ``pythonfmu``, or per
+    component the build or the tool that generated its FMU (an OEM's unit, say)."""
+    from master.safety import check_fmu_archive
+
+    builds = {}
+    for component in system.components:  # type: ignore[attr-defined]
+        tool = check_fmu_archive(system.fmu_path(component)).get("generationTool") or "unknown tool"  # type: ignore[attr-defined]
+        builds[component.name] = next((b for t, b in GENERATION_TOOLS.items() if tool.startswith(t)), tool)
+    kinds = set(builds.values())
+    if len(kinds) == 1:
+        return kinds.pop()
+    return ", ".join(f"{name} {build}" for name, build in builds.items())
+
+
+def build_of_archive(path: Path | str) -> str:
+    """:func:`build_of` the system archive (or SSD folder) at ``path``."""
+    from master.ssp import open_system
+
+    with open_system(path) as system:
+        return build_of(system)

@@ -2,14 +2,15 @@
 
 One error convention for every sub-command (README, "Safety and failure behaviour"): a bad
 option, parameter, input file or output path is reported with what is wrong and its limit and
-exits with status 2; a run that failed or diverged exits with 1; Ctrl-C and SIGTERM exit with
-130 and 143 after a clean stop.
+exits with status 2; a run that failed or diverged, or results that could not be written (a full
+disk), exit with 1; Ctrl-C and SIGTERM exit with 130 and 143 after a clean stop.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import shlex
 import sys
 import warnings
 from collections.abc import Sequence
@@ -71,7 +72,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from .demo import run_default_case
 
-    return run_default_case(Path(args.out))
+    return run_default_case(Path(args.out), supervise=args.own_process)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -106,7 +107,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from .run import RunRequest, run_command
 
-    return run_command(RunRequest.from_arguments(args))
+    return run_command(RunRequest.from_arguments(args), supervise=args.own_process)
 
 
 def _cmd_report(args: argparse.Namespace, stop: StopOnSignals) -> int:
@@ -257,10 +258,18 @@ def _dispatch(args: argparse.Namespace) -> int:
             shown = error.args[0] if isinstance(error, KeyError) and error.args else error  # not its repr
             print(f"{name}: {shown}", file=sys.stderr)
             return EXIT_BAD_INPUT
+        except OSError as error:  # the machine's, not the input's: a full disk, an I/O error
+            where = f" {error.filename}" if error.filename else ""
+            print(f"{name}: cannot write{where}: {error.strerror or error}", file=sys.stderr)
+            return EXIT_RUN_FAILED
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The command (``argv`` None: this process is the ``nibble`` command; a run is then
+    supervised from a parent, nibble.isolation) or a call from Python with its arguments."""
     args = build_parser().parse_args(argv)
+    args.own_process = argv is None
+    args.command_line = shlex.join(["nibble", *(sys.argv[1:] if argv is None else argv)])
     code = _dispatch(args)
     if argv is None:  # the `nibble` command itself, not a call from Python
         from .fmu_run import exit_process

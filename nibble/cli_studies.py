@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -27,9 +28,13 @@ from .outputs import check_output_folder
 
 
 def system_and_outputs(args: argparse.Namespace, *inputs: Path) -> tuple[Path, Path]:
-    """The system a study runs (``--ssp`` or ``--native``) and its checked output folder."""
-    ssp = selected_system(args.ssp, args.native)
-    return ssp, check_output_folder(args.out, inputs=[ssp, *inputs])
+    """The system a study runs (``--ssp`` or ``--build``: native when built, said otherwise)
+    and its checked output folder."""
+    ssp, note = selected_system(args.ssp, args.build)
+    out = check_output_folder(args.out, inputs=[ssp, *inputs])
+    if note:
+        print(f"nibble {args.command}: note: {note}", file=sys.stderr)
+    return ssp, out
 
 
 @contextlib.contextmanager
@@ -65,8 +70,8 @@ def _cmd_sweep(args: argparse.Namespace, stop: StopOnSignals) -> int:
     print(
         f"parameter set {summary['parameter_set']}, imbalance as {summary['imbalance_parameter']}: "
         f"{summary['runs']} runs ({summary['computed']} computed, {summary['cached']} cached,"
-        f" {summary['inaccurate']} inaccurate, {summary['failed']} failed or diverged) in"
-        f" {summary['wall_s']:.0f} s; wrote {', '.join(summary['files'])}"
+        f" {summary['inaccurate']} inaccurate, {summary['failed']} failed or diverged) on the"
+        f" {summary['build']} build in {summary['wall_s']:.0f} s; wrote {', '.join(summary['files'])}"
         f" and sweep.md in {out}"
     )
     return EXIT_RUN_FAILED if summary["failed"] else 0

@@ -35,6 +35,12 @@ def contract_variables(role: str) -> list[ContractVariable]:
     return signals + [ContractVariable(p.name, "parameter", p.unit, p.fmi_type) for p in r.parameters]
 
 
+def contract_signals() -> list[str]:
+    """Every input and output the contract requires of the three roles, as ``role.signal``
+    (the components of the front corner are named by their roles)."""
+    return [f"{name}.{s.name}" for name, role in ROLES.items() for s in (*role.inputs, *role.outputs)]
+
+
 @dataclass
 class CheckReport:
     fmu: str
@@ -74,6 +80,8 @@ def check_fmu(path: str | Path, role: str) -> CheckReport:
         return report
     _record(report, md.fmiVersion == "2.0", "FMI version 2.0", f"FMI version is {md.fmiVersion}, need 2.0")
     _record(report, md.coSimulation is not None, "supports Co-Simulation", "does not support Co-Simulation")
+    if md.coSimulation is not None:
+        _check_loads(report, Path(path))
     variables = {v.name: v for v in md.modelVariables}
     for want in wanted:
         have = variables.get(want.name)
@@ -104,6 +112,18 @@ def check_fmu(path: str | Path, role: str) -> CheckReport:
         else:
             report.passed_checks.append(f"{want.name} ({want.causality}, {want.type}, {want.unit or '-'})")
     return report
+
+
+def _check_loads(report: CheckReport, path: Path) -> None:
+    """Its binary loads and instantiates, tried in a child process (nibble.isolation): a
+    truncated or corrupt binary kills the process that loads it."""
+    from .isolation import try_load
+
+    problem = try_load(path).load_problem()
+    if problem is None:
+        report.passed_checks.append("binary loads and instantiates (tried in a child process)")
+    else:
+        report.problems.append(problem)
 
 
 def _record(report: CheckReport, condition: bool, passed: str, failed: str) -> None:

@@ -16,11 +16,11 @@ REPO = Path(__file__).resolve().parent.parent
 DIST = REPO / "dist"
 RESULTS = REPO / "results"
 SSP_DIR = REPO / "ssp"
-#: The front-corner system every command runs by default (built by ``nibble build``): the
-#: pythonfmu FMUs, the reference build.
+#: The front corner on the pythonfmu FMUs, the reference build (``--build pythonfmu``; what the
+#: commands run when the native build is missing; built by ``nibble build``).
 DEFAULT_SYSTEM = DIST / "FrontCorner.ssp"
-#: The same SSD and parameter sets with the native C FMUs (``--native``; built by ``nibble build``
-#: when a C compiler is there).
+#: The same SSD and parameter sets with the native C FMUs, what the commands run by default
+#: (``nibble.arguments.selected_system``; built by ``nibble build`` when a C compiler is there).
 NATIVE_SYSTEM = DIST / "FrontCorner-native.ssp"
 #: Fig. 7.1 of the thesis: measured first-order SW acceleration of the truck at 28 g.
 MEASURED_28G = SSP_DIR / "measured_28g_fig7_1.csv"

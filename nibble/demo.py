@@ -1,6 +1,7 @@
 """The default case of ``make demo``: the F-150 front corner, 28 g at 75 mph.
 
-Runs ``dist/FrontCorner.ssp`` through the master (Gauss-Seidel at the SSD's default step) and
+Runs the native build, ``dist/FrontCorner-native.ssp`` (the pythonfmu build when the native one
+is not built: it says so), through the master (Gauss-Seidel at the SSD's default step) and
 writes ``results/run.csv`` (time series), ``results/run.png`` (time histories and the
 SW-acceleration PSD) and ``results/run.summary.json`` with the first-order amplitudes and the
 verdict against the 400 deg/s2 nibble threshold.
@@ -14,7 +15,7 @@ from . import defaults
 from .run import RunRequest, run_command
 
 
-def run_default_case(out_dir: Path) -> int:
+def run_default_case(out_dir: Path, supervise: bool = False) -> int:
     if not defaults.DEFAULT_SYSTEM.exists():
         print(f"{defaults.DEFAULT_SYSTEM} is missing: run `nibble build` first")
         return 2
@@ -24,5 +25,6 @@ def run_default_case(out_dir: Path) -> int:
         duration=defaults.DURATION_S,
         plot=True,
         out=Path(out_dir) / "run.csv",
+        command_line="nibble demo",
     )
-    return run_command(request)
+    return run_command(request, supervise=supervise)

@@ -17,8 +17,9 @@ not from a radius the metrics would have to know.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -172,8 +173,12 @@ def _growth(first: float, second: float) -> float:
     return second / first if first > 0.0 else (1.0 if second == 0.0 else math.inf)
 
 
-def _csv_rows(path: Path, names: Sequence[str]):
-    """(time, values of ``names``) per data row of a CSV written by the master, one at a time."""
+#: A chunk of rows: the times and a table of the summary variables (columns in SUMMARY_VARIABLES order).
+Chunk = tuple[np.ndarray, np.ndarray]
+
+
+def _csv_chunks(path: Path, names: Sequence[str], size: int = 4096) -> Iterator[Chunk]:
+    """The rows of a CSV written by the master, ``size`` at a time: (times, values of ``names``)."""
     with open(path, newline="") as f:
         reader = csv.reader(line for line in f if not line.startswith("#"))
         header = next(reader)
@@ -181,46 +186,61 @@ def _csv_rows(path: Path, names: Sequence[str]):
             index = [header.index("time"), *(header.index(n) for n in names)]
         except ValueError as error:
             raise KeyError(f"{path} has no column {error}") from None
-        for fields in reader:
-            values = [float(fields[i]) for i in index]
-            yield values[0], values[1:]
+        while rows := [[float(fields[i]) for i in index] for fields in itertools.islice(reader, size)]:
+            table = np.array(rows)
+            yield table[:, 0], table[:, 1:]
 
 
 def summary_from_csv(path: Path | str, fraction: float = 0.5) -> NibbleSummary:
-    """:func:`nibble_summary` of a run's CSV, read in streaming passes (memory does not grow with
-    the run's length): the wheel order from the wheel angle, then least-squares first harmonics
-    over the whole periods of the last ``fraction``, from running normal equations."""
+    """:func:`summary_from_chunks` of a run's CSV, read a chunk at a time."""
     path = Path(path)
-    first_time = last_time = None
-    for t, _ in _csv_rows(path, []):
-        first_time = t if first_time is None else first_time
-        last_time = t
-    if first_time is None or last_time <= first_time:
-        raise ValueError(f"{path}: too few rows for a nibble summary")
-    span = (last_time - first_time) * fraction
+    return summary_from_chunks(lambda: _csv_chunks(path, SUMMARY_VARIABLES), fraction, what=str(path))
+
+
+def summary_from_chunks(
+    chunks: Callable[[], Iterable[Chunk]], fraction: float = 0.5, what: str = "the run"
+) -> NibbleSummary:
+    """:func:`nibble_summary` of a run whose rows come in chunks (``chunks()`` gives them from the
+    start, once per pass; memory does not grow with the run's length): the wheel order from the
+    wheel angle's least-squares slope, then the first harmonics over the whole periods of the last
+    ``fraction``, from normal equations summed chunk by chunk."""
+    angle_column = SUMMARY_VARIABLES.index("tire.wheel_angle")
     sums = np.zeros(5)  # regression of the wheel angle on time: n, t, angle, t^2, t * angle
-    for t, (angle,) in _csv_rows(path, ["tire.wheel_angle"]):
-        sums += (1.0, t, angle, t * t, t * angle)
+    first_time = last_time = None
+    for t, table in chunks():
+        if not len(t):
+            continue
+        first_time = float(t[0]) if first_time is None else first_time
+        last_time = float(t[-1])
+        angle = table[:, angle_column]
+        sums += (len(t), t.sum(), angle.sum(), (t * t).sum(), (t * angle).sum())
+    if first_time is None or last_time <= first_time:
+        raise ValueError(f"{what}: too few rows for a nibble summary")
     n, st, sa, stt, sta = sums
     frequency = abs((n * sta - st * sa) / (n * stt - st * st)) / (2.0 * math.pi)
-    periods = max(1, math.floor(span * frequency))
+    periods = max(1, math.floor((last_time - first_time) * fraction * frequency))
     start = last_time - periods / frequency - 1e-12
     omega = 2.0 * math.pi * frequency
     keys = [k for k in SUMMARY_VARIABLES if k != "tire.wheel_angle"]
+    columns = [SUMMARY_VARIABLES.index(k) for k in keys]
     acc = keys.index("steering.sw_acc")
     middle = 0.5 * (start + last_time)
     normal = np.zeros((3, 3))
     right = np.zeros((3, len(keys)))
     halves = [_RunningFit(), _RunningFit()]  # the SW acceleration [deg/s2] per half of the window
     window_start = None
-    for t, values in _csv_rows(path, keys):
-        if t < start:
+    for t, table in chunks():
+        keep = t >= start
+        if not keep.any():
             continue
-        window_start = t if window_start is None else window_start
-        basis = np.array([math.cos(omega * t), math.sin(omega * t), 1.0])
-        normal += np.outer(basis, basis)
-        right += np.outer(basis, values)
-        halves[1 if t >= middle else 0].add(basis, math.degrees(values[acc]))
+        tw, values = t[keep], table[keep][:, columns]
+        window_start = float(tw[0]) if window_start is None else window_start
+        basis = np.column_stack([np.cos(omega * tw), np.sin(omega * tw), np.ones_like(tw)])
+        normal += basis.T @ basis
+        right += basis.T @ values
+        second = tw >= middle
+        for half, rows in zip(halves, (~second, second), strict=True):
+            half.add(basis[rows], np.degrees(values[rows, acc]))
     coefficients = np.linalg.solve(normal, right)
     amplitude = dict(zip(keys, np.hypot(coefficients[0], coefficients[1]), strict=True))
     first, second = (h.residual_rms() for h in halves)
@@ -244,11 +264,12 @@ class _RunningFit:
     def __init__(self) -> None:
         self.normal, self.right, self.squares, self.n = np.zeros((3, 3)), np.zeros(3), 0.0, 0
 
-    def add(self, basis: np.ndarray, value: float) -> None:
-        self.normal += np.outer(basis, basis)
-        self.right += basis * value
-        self.squares += value * value
-        self.n += 1
+    def add(self, basis: np.ndarray, values: np.ndarray) -> None:
+        """Rows of the basis (cos, sin, 1) and the signal's values there."""
+        self.normal += basis.T @ basis
+        self.right += basis.T @ values
+        self.squares += float(values @ values)
+        self.n += len(values)
 
     def residual_rms(self) -> float:
         if self.n < 3:

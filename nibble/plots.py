@@ -66,3 +66,47 @@ def stacked(
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     save(fig, path)
+
+
+#: Points of each time history in a run's figure; samples of the SW acceleration its PSD reads at
+#: most (the end of a long run).
+RUN_PLOT_POINTS = 20_000
+RUN_PSD_SAMPLES = 1 << 20
+
+
+def run_figure(path: Path, summary: Any, rows: Any) -> None:
+    """The figure of ``nibble run``: time histories of the exchanged quantities and the
+    SW-acceleration PSD (Welch), from the run's summary (``nibble.nvh.NibbleSummary``) and its
+    recorded summary variables (``nibble.recorded.SummaryRows``)."""
+    import numpy as np
+
+    from .nvh import NIBBLE_THRESHOLD_DEG_S2
+    from .signals import power_spectrum
+
+    time, columns, (psd_time, psd_acc) = rows.plot_data(RUN_PLOT_POINTS, summary.window_s[0], RUN_PSD_SAMPLES)
+    plt = pyplot()
+    fig, axes = plt.subplots(5, 1, figsize=(9, 12))
+    axes[0].plot(time, columns["tire.Fx_hub"], label="Fx_hub")
+    axes[0].plot(time, columns["tire.Fz_hub"] - np.mean(columns["tire.Fz_hub"]), label="Fz_hub - mean")
+    axes[0].set_ylabel("hub force [N]")
+    axes[1].plot(time, columns["suspension.F_tierod"], color="C2")
+    axes[1].set_ylabel("tie-rod force [N]")
+    axes[2].plot(time, columns["steering.y_rack"], color="C3")
+    axes[2].set_ylabel("rack y [m]")
+    axes[3].plot(time, np.degrees(columns["steering.sw_acc"]), color="C4")
+    for sign in (1, -1):
+        axes[3].axhline(sign * NIBBLE_THRESHOLD_DEG_S2, color="k", lw=0.8, ls="--")
+    axes[3].set_ylabel("SW acc. [deg/s²]")
+    axes[3].set_xlabel("time [s]")
+    for ax in axes[:2]:
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper right")
+    f, psd = power_spectrum(psd_time, np.degrees(psd_acc))
+    axes[4].semilogy(f, psd)
+    axes[4].axvline(summary.wheel_order_hz, color="k", lw=0.8, ls=":", label="wheel order")
+    axes[4].set_xlim(0, 40)
+    axes[4].set_xlabel("frequency [Hz]")
+    axes[4].set_ylabel("PSD [(deg/s²)²/Hz]")
+    axes[4].legend()
+    fig.tight_layout()
+    save(fig, path)

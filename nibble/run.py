@@ -3,12 +3,17 @@
 User units on the command line (mph, grams), SI everywhere else. Parameters are given as
 ``--set component.variable=value`` over the SSP's own parameter set.
 
-What a user can rely on (README, "Safety and failure behaviour"): the output path is checked
-before anything runs; earlier outputs at that path are removed when the run starts; rows are
-streamed to the CSV (memory does not grow with the simulated duration) and the summary is read
-back from it; the run ends ``complete``, ``inaccurate`` (why, with the estimated coupling error)
-or stops ``diverged``/``failed``/``interrupted``. Exit status: 0 for a run that reached its
-stop time, 1 for a run that failed or diverged, 2 for bad input, 130/143 when interrupted.
+What a user can rely on (README, "Safety and failure behaviour"): every argument and the output
+path are checked, and the output locked (``nibble.outputs``), before anything is changed: a
+refused run changes no file, a second run on a held ``--out`` is refused at once. Earlier outputs
+at that path are removed when the run starts stepping; rows are streamed to the file (memory
+does not grow with the simulated duration) and the summary is computed from the rows as they
+were recorded (``nibble.recorded``); the run ends ``complete``, ``inaccurate`` (why, with the
+estimated coupling error) or stops ``diverged``/``failed``/``interrupted``. From the command line
+the run is supervised (``nibble.isolation``): a unit that kills the process with a signal is
+named, the file marked ``failed``, the temporary folder removed. Exit status: 0 for a run that
+reached its stop time, 1 for a run that failed or diverged (or could not write its results), 2
+for bad input, 130/143 when interrupted.
 """
 
 from __future__ import annotations
@@ -16,44 +21,41 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import math
 import sys
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from . import defaults, parameter_sets, plots
+from . import defaults, parameter_sets
 from .arguments import (
     EXIT_BAD_INPUT,
     EXIT_RUN_FAILED,
     MAX_IMBALANCE_G,
     SPEED_LIMITS_MPH,
     add_system_arguments,
+    build_of,
     number,
+    parse_overrides,
     positive,
     selected_system,
+    signal_names,
 )
 from .defaults import mph
 from .interrupts import StopOnSignals
-from .nvh import NIBBLE_THRESHOLD_DEG_S2, SUMMARY_VARIABLES, NibbleSummary, nibble_summary, summary_from_csv
-from .outputs import OutputError, check_output_file, invalidate
+from .nvh import SUMMARY_VARIABLES, nibble_summary
+from .outputs import OutputError, check_output_file, lock_path, output_lock
 from .results_io import write_text_atomic
-from .signals import power_spectrum
 
-#: Recorded besides the connected variables: what the summary and the plots read.
-RECORDED = list(SUMMARY_VARIABLES)
-#: Samples of the SW acceleration the plot's PSD reads at most (the end of a long run).
-PLOT_PSD_SAMPLES = 1 << 20
-PLOT_POINTS = 20_000
+ProgressCallback = Callable[[int, int, float], None]  # (steps done, steps total, time)
 
 
 @dataclass(frozen=True)
 class RunRequest:
-    """One ``nibble run``: the case in user units, the coupling, and where the results go."""
+    """One ``nibble run``: the case in user units, the coupling, what is recorded and where."""
 
-    system: Path = defaults.DEFAULT_SYSTEM
+    system: Path | None = None  # None: the default build's (selected_system)
     speed_mph: float | None = defaults.SPEED_MPH
     imbalance_g: float | None = None  # None: the parameter set's
     duration: float = defaults.DURATION_S
@@ -62,15 +64,19 @@ class RunRequest:
     extrapolation: str = "constant"
     overrides: tuple[str, ...] = ()  # "component.variable=value"
     monolithic: bool = False
-    out: Path = defaults.RESULTS / "run.csv"
+    out: Path = defaults.RESULTS / "run.csv"  # .npy: binary
     plot: bool = False
     allow_unconnected: bool = False
     parameter_set: str | None = None  # None: the SSD's first (F150)
+    build: str | None = None  # "native" or "pythonfmu" (arguments.BUILDS); None: native when built
+    record: tuple[str, ...] | None = None  # columns of the file; None: every contract signal
+    output_interval: int = 1  # every n-th step to the file
+    command_line: str = "nibble run"  # what a second run on the same --out is told holds it
 
     @classmethod
     def from_arguments(cls, args: argparse.Namespace) -> RunRequest:
         return cls(
-            system=selected_system(args.system, args.native),
+            system=None if args.system is None else Path(args.system),
             speed_mph=args.speed_mph,
             imbalance_g=args.imbalance_g,
             duration=args.duration,
@@ -83,11 +89,15 @@ class RunRequest:
             plot=args.plot,
             allow_unconnected=args.allow_unconnected_inputs,
             parameter_set=args.parameter_set,
+            build=args.build,
+            record=args.record,
+            output_interval=args.output_interval,
+            command_line=getattr(args, "command_line", "nibble run"),
         )
 
     @property
     def outputs(self) -> tuple[Path, Path, Path, Path]:
-        """CSV, its status sidecar, the summary and the plot."""
+        """The time series, its status sidecar, the summary and the plot."""
         return self.out, self.out.with_name(self.out.name + ".json"), self.summary_path, self.plot_path
 
     @property
@@ -97,27 +107,6 @@ class RunRequest:
     @property
     def plot_path(self) -> Path:
         return self.out.with_suffix(".png")
-
-
-def parse_overrides(pairs: list[str]) -> dict[str, float | int | bool]:
-    """``["tire.imbalance_mass=0.028", "suspension.lock_toe=true"]`` -> typed values."""
-    values: dict[str, float | int | bool] = {}
-    for pair in pairs:
-        name, sep, text = pair.partition("=")
-        if not sep or "." not in name:
-            raise ValueError(f"--set {pair!r}: expected component.variable=value")
-        lowered = text.strip().lower()
-        if lowered in ("true", "false"):
-            values[name.strip()] = lowered == "true"
-            continue
-        try:
-            value = int(text) if text.strip().lstrip("+-").isdigit() else float(text)
-        except ValueError:
-            raise ValueError(f"--set {pair!r}: {text!r} is not a number or true/false") from None
-        if not math.isfinite(value):
-            raise ValueError(f"--set {pair!r}: the value must be a finite number")
-        values[name.strip()] = value
-    return values
 
 
 def case_parameters(
@@ -134,111 +123,75 @@ def case_parameters(
     return values
 
 
-def _progress_bar(total_time: float):
+@contextlib.contextmanager
+def _progress_bar(total_time: float) -> Iterator[ProgressCallback | None]:
+    """The progress callback of a bar on a terminal; None elsewhere (not even tqdm's import, ~0.1 s)."""
+    if not sys.stderr.isatty():
+        yield None
+        return
     from tqdm import tqdm
 
-    bar = tqdm(total=round(total_time, 6), unit="s sim", disable=not sys.stderr.isatty(), leave=False)
+    with tqdm(total=round(total_time, 6), unit="s sim", leave=False) as bar:
 
-    def update(done: int, total: int, time: float) -> None:
-        bar.n = round(time, 6)
-        bar.refresh()
+        def update(done: int, total: int, time: float) -> None:
+            bar.n = round(time, 6)
+            bar.refresh()
 
-    return bar, update
+        yield update
+
+
+def _output(request: RunRequest):
+    from master.observers import Output
+
+    _, _, *companions = request.outputs
+    columns = None if request.record is None else tuple(request.record)
+    return Output(request.out, request.output_interval, columns, tuple(companions))
 
 
 def run_cosimulation(
-    request: RunRequest, parameters: Mapping[str, float | int | bool], should_stop=None, system=None
+    request: RunRequest, parameters: Mapping[str, float | int | bool], system, should_stop=None
 ):
-    """The co-simulation of ``request`` (on ``system`` when given: a loaded, set-selected one)."""
+    """The co-simulation of ``request`` on a loaded, set-selected ``system``; the result, and the
+    summary variables at every step (`nibble.recorded.SummaryRows`)."""
     from master.simulation import run as master_run
 
-    bar, progress = _progress_bar(request.duration)
-    try:
-        return master_run(
-            request.system if system is None else system,
+    from .contract import contract_signals
+    from .recorded import SummaryRows
+
+    rows = SummaryRows()
+    chosen = request.record is not None
+    with _progress_bar(request.duration) as progress:
+        result = master_run(
+            system,
             stop_time=request.duration,
             step=request.step,
             algorithm=request.algorithm,
             extrapolation=request.extrapolation,
             parameters=parameters,
-            record=RECORDED,
-            out_csv=request.out,
+            record=[*(request.record if chosen else contract_signals()), *SUMMARY_VARIABLES],
+            record_connected=not chosen,
+            out_csv=_output(request),
             keep_in_memory=False,
+            listeners=[rows],
             progress=progress,
             should_stop=should_stop,
             allow_unconnected=request.allow_unconnected,
-            parameter_set=None if system is not None else request.parameter_set,
         )
-    finally:
-        bar.close()
+    return result, rows
 
 
 def run_monolithic(request: RunRequest, parameters: Mapping[str, float | int | bool], system):
     from fmus.registry import equations
     from master.monolithic import monolithic_from_system
-    from master.observers import write_csv
 
     reference = monolithic_from_system(system, equations, parameters)
     step = request.step or system.default_experiment.step_size or 1e-3
     result = reference.simulate(request.duration, step)
-    write_csv(request.out, result.time, result.columns)
+    sink = _output(request).sink()
+    sink.start(list(result.columns))
+    sink.write(0, result.time, np.column_stack(list(result.columns.values())))
+    sink.finish("complete")
     return result
-
-
-def _read_for_plot(path: Path, window_start: float) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
-    """Decimated time histories for the plot and the SW acceleration at full rate over the end of
-    the window (at most PLOT_PSD_SAMPLES), read from the CSV without holding the whole run."""
-    from collections import deque
-
-    from .nvh import _csv_rows
-
-    keys = list(SUMMARY_VARIABLES)
-    rows = sum(1 for _ in _csv_rows(path, []))
-    every = max(1, rows // PLOT_POINTS)
-    times, values = [], []
-    psd_time: deque[float] = deque(maxlen=PLOT_PSD_SAMPLES)
-    psd_acc: deque[float] = deque(maxlen=PLOT_PSD_SAMPLES)
-    for i, (t, row) in enumerate(_csv_rows(path, keys)):
-        if i % every == 0:
-            times.append(t)
-            values.append(row)
-        if t >= window_start:
-            psd_time.append(t)
-            psd_acc.append(row[keys.index("steering.sw_acc")])
-    data = np.array(values)
-    psd = np.array([psd_time, psd_acc])
-    return np.array(times), {k: data[:, j] for j, k in enumerate(keys)}, psd
-
-
-def plot_run(path: Path, csv_path: Path, summary: NibbleSummary) -> None:
-    """Time histories of the exchanged quantities and the SW-acceleration PSD (Welch)."""
-    time, columns, (psd_time, psd_acc) = _read_for_plot(csv_path, summary.window_s[0])
-    plt = plots.pyplot()
-    fig, axes = plt.subplots(5, 1, figsize=(9, 12))
-    axes[0].plot(time, columns["tire.Fx_hub"], label="Fx_hub")
-    axes[0].plot(time, columns["tire.Fz_hub"] - np.mean(columns["tire.Fz_hub"]), label="Fz_hub - mean")
-    axes[0].set_ylabel("hub force [N]")
-    axes[1].plot(time, columns["suspension.F_tierod"], color="C2")
-    axes[1].set_ylabel("tie-rod force [N]")
-    axes[2].plot(time, columns["steering.y_rack"], color="C3")
-    axes[2].set_ylabel("rack y [m]")
-    axes[3].plot(time, np.degrees(columns["steering.sw_acc"]), color="C4")
-    for sign in (1, -1):
-        axes[3].axhline(sign * NIBBLE_THRESHOLD_DEG_S2, color="k", lw=0.8, ls="--")
-    axes[3].set_ylabel("SW acc. [deg/s²]")
-    axes[3].set_xlabel("time [s]")
-    for ax in axes[:2]:
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="upper right")
-    f, psd = power_spectrum(psd_time, np.degrees(psd_acc))
-    axes[4].semilogy(f, psd)
-    axes[4].axvline(summary.wheel_order_hz, color="k", lw=0.8, ls=":", label="wheel order")
-    axes[4].set_xlim(0, 40)
-    axes[4].set_xlabel("frequency [Hz]")
-    axes[4].set_ylabel("PSD [(deg/s²)²/Hz]")
-    axes[4].legend()
-    fig.tight_layout()
-    plots.save(fig, path)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -282,21 +235,47 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="run even if an input is neither connected nor given a value (it keeps its start value)",
     )
-    p.add_argument("--out", default=str(defaults.RESULTS / "run.csv"), help="CSV of the time series")
+    p.add_argument(
+        "--out",
+        default=str(defaults.RESULTS / "run.csv"),
+        help="file of the time series: CSV, or NPY (binary, for long runs) for a .npy name",
+    )
+    p.add_argument(
+        "--record",
+        type=signal_names,
+        default=None,
+        metavar="COMPONENT.VARIABLE,...",
+        help="the signals the file keeps (default: every input and output of the interface contract)",
+    )
+    p.add_argument(
+        "--output-interval",
+        type=number("--output-interval", minimum=1, integer=True),
+        default=1,
+        metavar="N",
+        help="write every N-th step to the file (and the last); the summary uses every step (default 1)",
+    )
     p.add_argument("--plot", action="store_true", help="write <out>.png: time histories and SW-acc. PSD")
 
 
 def check_outputs(request: RunRequest) -> None:
-    """Every file the run writes (CSV, its status sidecar, the summary, the plot) can be written,
-    is none of the run's inputs and is not another of its outputs (``--out run.png``)."""
-    labels = ("--out", "the status file of --out", "the summary of --out", "the plot of --out")
+    """Every file the run writes (the time series, its status sidecar, the summary, the plot,
+    the lock) can be written, is none of the run's inputs and is not another of its outputs
+    (``--out run.png``)."""
+    labels = (
+        "--out",
+        "the status file of --out",
+        "the summary of --out",
+        "the plot of --out",
+        "the lock of --out",
+    )
     seen: dict[Path, str] = {}
-    for path, label in zip(request.outputs, labels, strict=True):
-        check_output_file(path, inputs=[request.system], what=label)
+    inputs = [] if request.system is None else [request.system]
+    for path, label in zip((*request.outputs, lock_path(request.out)), labels, strict=True):
+        check_output_file(path, inputs=inputs, what=label)
         other = seen.setdefault(path.resolve(), label)
         if other != label:
             raise OutputError(
-                f"--out {request.out}: {label} would be {path}, which is {other}; use a .csv name"
+                f"--out {request.out}: {label} would be {path}, which is {other}; use a .csv or .npy name"
             )
 
 
@@ -305,16 +284,40 @@ def _fail(message: object, code: int) -> int:
     return code
 
 
-def run_command(request: RunRequest) -> int:
+def run_command(request: RunRequest, supervise: bool = False) -> int:
+    """The command: checks, the lock, then the run (in a supervised child with ``supervise``)."""
+    try:
+        parse_overrides(list(request.overrides))
+        system, note = selected_system(None if request.system is None else str(request.system), request.build)
+        request = replace(request, system=system)
+        check_outputs(request)
+    except (ValueError, OutputError, FileNotFoundError) as error:
+        return _fail(error, EXIT_BAD_INPUT)
+    if note:
+        print(f"nibble run: note: {note}", file=sys.stderr)
+    try:
+        with output_lock(request.out, request.command_line):
+            if not supervise:
+                return _run_case(request)
+            from .isolation import supervise_run
+
+            return supervise_run(
+                lambda: _run_case(request, own_process=True), request.out, request.system, "nibble run"
+            )
+    except OutputError as error:
+        return _fail(error, EXIT_BAD_INPUT)
+    except OSError as error:
+        return _fail(
+            f"cannot write {error.filename or request.out}: {error.strerror or error}", EXIT_RUN_FAILED
+        )
+
+
+def _run_case(request: RunRequest, own_process: bool = False) -> int:
+    """Load the system, run the case, print and write its summary (and plot). ``own_process``:
+    this is the supervised child, which says what a second Ctrl-C ends (nibble.cli does else)."""
     from master.errors import MasterError, RunInterruptedError, SimulationError
     from master.ssp import open_system
 
-    try:
-        parse_overrides(list(request.overrides))
-        check_outputs(request)
-    except (ValueError, OutputError) as error:
-        return _fail(error, EXIT_BAD_INPUT)
-    invalidate(request.outputs)  # from here on, nothing at these paths is an earlier run's
     with StopOnSignals() as stop, contextlib.ExitStack() as stack:
         try:
             system = stack.enter_context(open_system(request.system))
@@ -322,17 +325,22 @@ def run_command(request: RunRequest) -> int:
                 system = system.with_parameter_set(request.parameter_set)
             imbalance = parameter_sets.imbalance_parameter(system.parameter_set, system.parameters)
             parameters = case_parameters(request, imbalance)
+            build = build_of(system)
             if request.monolithic:
                 result = run_monolithic(request, parameters, system)
                 status, reason, coupling_error = "complete", None, None
-                summary = nibble_summary(result.time, result.columns)
+                summary, rows = nibble_summary(result.time, result.columns), None
             else:
-                result = run_cosimulation(request, parameters, should_stop=stop, system=system)
+                result, rows = run_cosimulation(request, parameters, system, should_stop=stop)
                 status, reason, coupling_error = result.status, result.message, result.coupling_error
-                summary = summary_from_csv(request.out)
+                summary = rows.summary()
         except RunInterruptedError as error:
             _fail(f"{error}; the partial time series, marked interrupted, is in {request.out}", 0)
             return stop.exit_code
+        except KeyboardInterrupt:
+            if not own_process:
+                raise
+            return _fail("interrupted", stop.exit_code)
         except SimulationError as error:
             return _fail(
                 f"{error}\nthe partial time series, marked {error.run_status}, is in {request.out}",
@@ -340,10 +348,15 @@ def run_command(request: RunRequest) -> int:
             )
         except (MasterError, KeyError, ValueError) as error:
             return _fail(error, EXIT_BAD_INPUT)
+        except OSError as error:
+            where = error.filename or request.out
+            kept = f"the time series so far, marked failed, is in {request.out}"
+            return _fail(f"cannot write {where}: {error.strerror or error} ({kept})", EXIT_RUN_FAILED)
     mode = "monolithic reference" if request.monolithic else f"{request.algorithm} co-simulation"
     imbalance_g = parameters.get(imbalance, _value(system.parameters.get(imbalance), 0.0) or 0.0) * 1e3
     print(f"{mode}: {request.speed_mph:g} mph, {request.duration:g} s")
     print(f"system                  {request.system}")
+    print(f"build                   {build}")
     print(f"parameter set           {system.parameter_set} (imbalance {imbalance_g:g} g as {imbalance})")
     print(f"status                  {status}" + (f": {reason}" if reason else ""))
     if coupling_error is not None:
@@ -353,15 +366,27 @@ def run_command(request: RunRequest) -> int:
         "status": status,
         "reason": reason,
         "coupling_error": coupling_error,
+        "build": build,
+        "system": str(request.system),
         "parameter_set": system.parameter_set,
         "imbalance_parameter": imbalance,
         "imbalance_g": imbalance_g,
         **summary.as_dict(),
     }
-    write_text_atomic(request.summary_path, json.dumps(record, indent=2) + "\n")
-    if request.plot:
-        plot_run(request.plot_path, request.out, summary)
-        print(f"plot: {request.plot_path}")
+    try:
+        write_text_atomic(request.summary_path, json.dumps(record, indent=2) + "\n")
+        if request.plot:
+            from .plots import run_figure
+            from .recorded import SummaryRows
+
+            rows = rows if rows is not None else SummaryRows.of(result.time, result.columns)
+            run_figure(request.plot_path, summary, rows)
+            print(f"plot: {request.plot_path}")
+    except OSError as error:
+        return _fail(
+            f"cannot write {error.filename or request.summary_path}: {error.strerror or error}",
+            EXIT_RUN_FAILED,
+        )
     print(f"time series: {request.out}")
     return 0
 

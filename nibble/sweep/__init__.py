@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..arguments import build_of_archive
 from ..defaults import DEFAULT_SYSTEM
 from ..outputs import invalidate
 from ..results_io import write_text_atomic
@@ -121,6 +122,8 @@ def run_sweep(
         files.append("campbell.png")
     computed = sum(not r["cached"] for r in records)
     summary = {
+        "build": build_of_archive(ssp),
+        "ssp": str(ssp),
         "runs": len(records),
         "computed": computed,
         "cached": len(records) - computed,

@@ -66,7 +66,8 @@ def sweep_markdown(
         f" ({summary['compute_s']:.0f} s of simulation in this invocation; all runs together took"
         f" {summary.get('compute_s_all_runs', 0.0):.0f} s of worker time). Each grid run: {duration:g} s"
         f" at {step * 1e3:g} ms,"
-        f" {algorithm}; first-order amplitudes over the second half of the run. Table: `sweep_table.csv`"
+        f" {algorithm}, the {summary.get('build', 'given')} build; first-order amplitudes over the second"
+        " half of the run. Table: `sweep_table.csv`"
         " (`inaccurate` = 1: the run's monitor does not vouch for it, see `coupling_error`; `complete` = 0"
         " and no amplitudes: it failed or diverged).",
         "",

@@ -1,6 +1,8 @@
-"""``--native`` on nibble run, sweep, report, sensitivity and calibrate: the native archive
-dist/FrontCorner-native.ssp instead of dist/FrontCorner.ssp, a clear error without it, and a clean
-refusal next to an explicit system path."""
+"""The build on nibble run, sweep, report, sensitivity and calibrate: the native archive
+dist/FrontCorner-native.ssp by default (and with ``--build native`` or ``--native``), the pythonfmu
+one dist/FrontCorner.ssp with ``--build pythonfmu`` or, said so, when the native one is not built;
+a clear error when ``--build native`` finds none, and a clean refusal next to an explicit system
+path."""
 
 from __future__ import annotations
 
@@ -32,14 +34,15 @@ def _out(command: str, tmp_path: Path) -> Path:
     return tmp_path / OUTPUT.get(command, command)
 
 
+@pytest.mark.parametrize("flags", [["--native"], ["--build", "pythonfmu"]], ids=["native", "build"])
 @pytest.mark.parametrize("command", SYSTEM_OPTION)
-def test_native_and_an_explicit_system_exclude_each_other(command, capsys):
+def test_native_and_an_explicit_system_exclude_each_other(command, flags, capsys):
     with pytest.raises(SystemExit) as stopped:
-        build_parser().parse_args([command, "--native", SYSTEM_OPTION[command], str(DEFAULT_SYSTEM)])
+        build_parser().parse_args([command, *flags, SYSTEM_OPTION[command], str(DEFAULT_SYSTEM)])
     assert stopped.value.code == 2
     error = capsys.readouterr().err.splitlines()[-1]
     assert error.startswith(f"nibble {command}: error: argument ") and "not allowed with argument" in error
-    assert "--native" in error and SYSTEM_OPTION[command] in error
+    assert flags[0] in error and SYSTEM_OPTION[command] in error
 
 
 @pytest.mark.parametrize("command", SYSTEM_OPTION)
@@ -49,7 +52,7 @@ def test_native_without_the_native_archive_says_how_to_build_it(command, monkeyp
     out = _out(command, tmp_path)
     assert main([command, "--native", "--out", str(out)]) == 2
     error = capsys.readouterr().err
-    assert error.startswith(f"nibble {command}: --native: {missing} does not exist")
+    assert error.startswith(f"nibble {command}: --build native: {missing} does not exist")
     assert "`nibble build`" in error and "C compiler" in error
     assert not out.exists()  # refused before anything ran or was written
 
@@ -67,7 +70,16 @@ def _fake_studies(monkeypatch) -> dict[str, Path]:
 
     def sweep(out, *args, ssp, **kwargs):
         seen["sweep"] = ssp
-        return {**common, "runs": 0, "computed": 0, "cached": 0, "inaccurate": 0, "failed": 0, "files": []}
+        return {
+            **common,
+            "build": "native",
+            "runs": 0,
+            "computed": 0,
+            "cached": 0,
+            "inaccurate": 0,
+            "failed": 0,
+            "files": [],
+        }
 
     def sensitivity(out, *, ssp, **kwargs):
         seen["sensitivity"] = ssp
@@ -90,15 +102,33 @@ def _fake_studies(monkeypatch) -> dict[str, Path]:
 
 
 @pytest.mark.parametrize("command", ["sweep", "sensitivity", "calibrate", "report"])
-@pytest.mark.parametrize("native", [False, True], ids=["default", "native"])
-def test_native_selects_the_native_archive_for_the_studies(
-    command, native, native_front_corner_archive, monkeypatch, tmp_path
+@pytest.mark.parametrize(
+    ("flags", "native"),
+    [([], True), (["--native"], True), (["--build", "native"], True), (["--build", "pythonfmu"], False)],
+    ids=["default", "--native", "--build native", "--build pythonfmu"],
+)
+def test_the_studies_run_the_build_asked_for_native_by_default(
+    command, flags, native, native_front_corner_archive, monkeypatch, tmp_path
 ):
     seen = _fake_studies(monkeypatch)
-    flags = ["--native"] if native else []
     assert main([command, *flags, "--workers", "0", "--out", str(_out(command, tmp_path))]) == 0
     expected = native_front_corner_archive if native else DEFAULT_SYSTEM
     assert Path(seen[command]) == expected
+
+
+@pytest.mark.parametrize("command", ["sweep", "sensitivity", "calibrate", "report"])
+def test_without_the_native_archive_the_studies_run_the_pythonfmu_build_and_say_so(
+    command, monkeypatch, tmp_path, capsys
+):
+    seen = _fake_studies(monkeypatch)
+    monkeypatch.setattr(arguments, "NATIVE_SYSTEM", tmp_path / "dist" / "FrontCorner-native.ssp")
+    assert main([command, "--workers", "0", "--out", str(_out(command, tmp_path))]) == 0
+    assert Path(seen[command]) == DEFAULT_SYSTEM
+    error = capsys.readouterr().err
+    assert (
+        error.startswith(f"nibble {command}: note: the native FMUs are not built")
+        and "`nibble build`" in error
+    )
 
 
 def test_the_native_archive_is_the_ssp_of_the_pythonfmu_build_with_the_native_fmus(
@@ -133,13 +163,13 @@ def _read_csv(path: Path) -> dict[str, np.ndarray]:
 def test_nibble_run_native_reproduces_the_pythonfmu_run(native_front_corner_archive, tmp_path, capsys):
     """The default case (28 g, 75 mph, the SSD's 0.5 ms step) for 0.2 s through the command."""
     runs = {}
-    for label, flags in (("pythonfmu", []), ("native", ["--native"])):
+    for label, flags in (("pythonfmu", ["--build", "pythonfmu"]), ("native", [])):
         out = tmp_path / f"{label}.csv"
         assert main(["run", *flags, "--duration", "0.2", "--out", str(out)]) == 0
         runs[label] = _read_csv(out)
-    printed = capsys.readouterr().out
+        printed = capsys.readouterr().out
+        assert f"build                   {label}\n" in printed
     assert f"system                  {native_front_corner_archive}" in printed
-    assert f"system                  {DEFAULT_SYSTEM}" in printed
     assert set(runs["native"]) == set(runs["pythonfmu"])
     for name, reference in runs["pythonfmu"].items():
         scale = max(float(np.max(np.abs(reference))), 1e-12)
@@ -149,12 +179,12 @@ def test_nibble_run_native_reproduces_the_pythonfmu_run(native_front_corner_arch
 
 def test_nibble_sweep_native_runs_the_native_archive(native_front_corner_archive, tmp_path):
     table = {}
-    for label, flags in (("pythonfmu", []), ("native", ["--native"])):
+    for label, flags in (("pythonfmu", ["--build", "pythonfmu"]), ("native", [])):
         out = tmp_path / label
         argv = ["sweep", *flags, "--workers", "0", "--speeds-mph", "75", "--imbalances-g", "28"]
         assert main([*argv, "--duration", "0.3", "--runup", "none", "--out", str(out)]) == 0
         text = (out / "sweep_table.csv").read_text()
-        assert f"SSP {Path(native_front_corner_archive if flags else DEFAULT_SYSTEM).name} " in text
+        assert f"SSP {Path(DEFAULT_SYSTEM if flags else native_front_corner_archive).name} " in text
         table[label] = _read_csv(out / "sweep_table.csv")
     for name, reference in table["pythonfmu"].items():
         np.testing.assert_allclose(table["native"][name], reference, rtol=1e-8, err_msg=name)

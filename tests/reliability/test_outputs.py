@@ -11,8 +11,11 @@ import json
 import signal
 from pathlib import Path
 
+import numpy as np
 import pytest
 from reliability_support import RUN_OUTPUTS, csv_status, unpack, wait_for
+
+from master.observers import read_csv
 
 
 def _stale_outputs(out: Path) -> list[Path]:
@@ -81,14 +84,39 @@ def test_a_run_that_diverges_leaves_no_earlier_summary_or_plot_and_says_so_in_th
     assert json.loads(sidecar.read_text())["status"] == "diverged"
 
 
-def test_a_run_the_fmus_refuse_leaves_none_of_an_earlier_runs_outputs(cli, tmp_path):
-    """M_ring above the tire's mass: the suspension refuses its initialization (bad input)."""
-    out = tmp_path / "run.csv"
-    paths = _stale_outputs(out)
-    done = cli("run", "--set", "suspension.M_ring=1000", "--duration", "0.2", "--plot", "--out", out)
+def _snapshot(folder: Path) -> dict[str, tuple[str, int]]:
+    """Every file under ``folder``: its content's digest and its modification time."""
+    return {
+        str(p.relative_to(folder)): (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
+
+
+@pytest.mark.parametrize(
+    ("arguments", "phrase"),
+    [
+        (["--duration", "2", "--step", "0.03"], "not a whole number of steps"),
+        (["--set", "tire.imbalance_mass=nan"], "finite number"),
+        (["--set", "suspension.M_ring=1000"], "M_ring"),  # the suspension refuses its initialization
+        (["--set", "tire.no_such_parameter=1"], "no_such_parameter"),
+        (["--parameter-set", "NoSuchSet"], "NoSuchSet"),
+        (["--record", "tire.no_such_signal"], "no_such_signal"),
+        (["--output-interval", "0"], "--output-interval"),
+    ],
+    ids=["step", "NaN --set", "refused initialization", "unknown parameter", "unknown set", "unknown signal",
+         "interval"],
+)  # fmt: skip
+def test_a_refused_run_changes_no_file(cli, tmp_path, arguments, phrase):
+    """Every check comes before an earlier run's outputs are touched, whatever is refused."""
+    out = tmp_path / "results" / "run.csv"
+    out.parent.mkdir()
+    _stale_outputs(out)
+    before = _snapshot(tmp_path)
+    done = cli("run", "--duration", "0.2", *arguments, "--plot", "--out", out)  # the last --duration counts
     assert done.returncode == 2, done.output
-    assert "M_ring" in done.stderr
-    assert not [p for p in paths if p.exists()]
+    assert phrase in done.stderr and "Traceback" not in done.stderr, done.stderr
+    assert _snapshot(tmp_path) == before
 
 
 def test_a_killed_run_leaves_a_csv_marked_running_and_nothing_else(start, tmp_path):
@@ -126,3 +154,31 @@ def test_a_streamed_run_keeps_no_rows_in_memory(front_corner, tmp_path):
     result = run(front_corner, stop_time=0.05, step=5e-4, out_csv=out, keep_in_memory=False)
     assert result.steps == 100 and len(read_csv(out).time) == 101
     assert len(result.time) == 0 and all(len(v) == 0 for v in result.columns.values())
+
+
+def test_a_second_run_on_a_held_output_is_refused_at_once_and_the_first_completes_intact(
+    start, cli, tmp_path
+):
+    """The first run is held up (SIGSTOP) once it holds its output, so the second surely comes
+    while it runs; it then completes."""
+    out = tmp_path / "run.csv"
+    lock = tmp_path / "run.csv.lock"
+    first = start("run", "--build", "pythonfmu", "--duration", "0.5", "--out", out)
+    wait_for(lambda: lock.exists() and lock.read_text().strip(), what="the first run's lock")
+    first.signal(signal.SIGSTOP)
+    try:
+        second = cli("run", "--duration", "0.2", "--out", out)
+    finally:
+        first.signal(signal.SIGCONT)
+    assert second.returncode == 2, second.output
+    holder = json.loads(lock.read_text())
+    assert f"pid {first.process.pid}" in second.stderr and holder["command"] in second.stderr, second.stderr
+    assert "Traceback" not in second.stderr and len(second.stderr.strip().splitlines()) == 1
+    code, stdout, stderr, _ = first.finish(timeout=300)
+    assert code == 0, stderr
+    assert "build                   pythonfmu" in stdout
+    content = read_csv(out)
+    assert content.status == "complete" and len(content.time) == 0.5 / 5e-4 + 1
+    assert np.all(np.diff(content.time) > 0)
+    assert json.loads(out.with_name("run.csv.json").read_text())["status"] == "complete"
+    assert not lock.exists()
