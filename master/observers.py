@@ -86,8 +86,8 @@ class Output:
 class MemorySink:
     """Keeps every row (the arrays of a run's `Result`)."""
 
-    def __init__(self) -> None:
-        self.columns: list[str] = []
+    def __init__(self, columns: Sequence[str] = ()) -> None:
+        self.columns = list(columns)
         self._chunks: list[tuple[np.ndarray, np.ndarray]] = []
 
     def start(self, columns: Sequence[str]) -> None:

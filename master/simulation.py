@@ -214,7 +214,7 @@ def unset_inputs(execution: Execution, o: RunOptions) -> list[str]:
 
 def _recorder(columns: list[str], o: RunOptions) -> tuple[Recorder, MemorySink, SeriesFile | None]:
     """Where the rows go: memory (`keep_in_memory`), the file of `out_csv`, the `listeners`."""
-    memory = MemorySink()
+    memory = MemorySink(columns)  # empty columns when not kept, as the Result of a streamed run has
     output = None if o.out_csv is None else as_output(o.out_csv).sink()
     sinks = [memory] if o.keep_in_memory else []
     sinks += [output] if output is not None else []

@@ -153,7 +153,7 @@ def test_a_streamed_run_keeps_no_rows_in_memory(front_corner, tmp_path):
     out = tmp_path / "run.csv"
     result = run(front_corner, stop_time=0.05, step=5e-4, out_csv=out, keep_in_memory=False)
     assert result.steps == 100 and len(read_csv(out).time) == 101
-    assert len(result.time) == 0 and all(len(v) == 0 for v in result.columns.values())
+    assert len(result.time) == 0 and result.columns and all(len(v) == 0 for v in result.columns.values())
 
 
 def test_a_second_run_on_a_held_output_is_refused_at_once_and_the_first_completes_intact(
