@@ -83,6 +83,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
         run_convergence_benchmark(check_output_folder(args.out))
         return 0
+    if args.startup:
+        from .bench.commands import run_startup_benchmark
+
+        run_startup_benchmark(check_output_folder(args.out))
+        return 0
     if args.memory:
         from .bench.memory import run_memory_benchmark
 
@@ -209,12 +214,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--native",
         action="store_true",
-        help="the native build's targets: master vs Ecos, native vs pythonfmu units, RTF, 144-run sweep",
+        help="the native build's targets: master vs Ecos, native vs pythonfmu units, RTF, 144-run sweep,"
+        " nibble run's recording vs Ecos's command line",
     )
     p.add_argument(
         "--convergence",
         action="store_true",
         help="the step-convergence table on both builds, timed: CONVERGENCE-TIME.md",
+    )
+    p.add_argument(
+        "--startup",
+        action="store_true",
+        help="`nibble --help` and `nibble run --duration 0.1` against importing numpy and fmpy: STARTUP.md",
     )
     p.add_argument(
         "--memory",

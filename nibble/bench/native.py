@@ -7,7 +7,10 @@
 3. the front corner on native FMUs, our master against Ecos on the same SSP, per step;
 4. its real-time factor at the default step with our master (Gauss-Seidel, every connected
    variable recorded, as ``nibble run``);
-5. the 144-run sweep (55:90:1 mph x 0, 15, 28, 36 g, 3 s each) on a local cluster of 2 workers.
+5. the 144-run sweep (55:90:1 mph x 0, 15, 28, 36 g, 3 s each) on a local cluster of 2 workers,
+   as ``nibble sweep`` runs it by default;
+6. ``nibble run`` recording every contract signal at every step (CSV; every 4th step; NPY),
+   wall time per simulated second against Ecos's command-line program (`commands.recording`).
 
 Only native FMUs of this checkout are timed (`native_check`): a missing or stale one leaves its
 figures unmeasured, reported as missed with what is missing. Writes ``BENCHMARKS.md`` and
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -27,10 +31,11 @@ from typing import Any
 from ..defaults import DEFAULT_SYSTEM, DIST, STEP_S
 from ..native_build import NATIVE_DIST
 from ..results_io import write_text_atomic
+from .commands import recording
 from .native_check import NativeStatus, native_status
 from .native_markdown import native_markdown
 
-#: The sweep of target 5 and the default durations of the other measurements.
+#: The grid of target 5: ``nibble sweep``'s defaults.
 SWEEP_SPEEDS = tuple(float(v) for v in range(55, 91))
 SWEEP_IMBALANCES = (0.0, 15.0, 28.0, 36.0)
 
@@ -70,32 +75,31 @@ def real_time_factor(ssp: Path, duration: float, step: float, repeats: int = 3) 
     }
 
 
-def sweep_wall_time(
-    ssp: Path, speeds: tuple[float, ...], imbalances: tuple[float, ...], duration: float, workers: int = 2
-) -> dict[str, float]:
-    """Target 5: the grid on a new local cluster with a fresh cache, as ``nibble sweep`` runs it
-    (its default step and scheme); the wall time includes starting and stopping the cluster."""
-    from ..sweep import RESULT_STATUSES, dask_client, run_specs, sweep_specs
+def sweep_wall_time(workers: int = 2) -> dict[str, Any]:
+    """Target 5: ``nibble sweep --runup none --workers 2`` with its defaults otherwise (the native
+    build when built, the 144-run grid, 3 s each, Gauss-Seidel, 1 ms) on a fresh cache, timed
+    from outside as a user waits for it, with what its ``sweep.json`` says."""
+    from .commands import time_command
 
-    specs = sweep_specs(speeds, imbalances, duration, 1e-3, ssp=ssp)
-    with tempfile.TemporaryDirectory(prefix="nibble-bench-sweep-") as cache:
-        start = time.perf_counter()
-        with dask_client(workers=workers) as client:
-            ready = time.perf_counter()
-            records = run_specs(specs, cache, client, progress=False)
-            done = time.perf_counter()
-        closed = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="nibble-bench-sweep-") as folder:
+        out = Path(folder) / "sweep"
+        argv = [sys.executable, "-m", "nibble.cli", "sweep", "--runup", "none", "--workers", str(workers)]
+        timed = time_command([*argv, "--out", str(out)], Path(folder))
+        summary = json.loads((out / "sweep.json").read_text())
+    runs = max(1, summary["runs"])
     return {
-        "runs": len(records),
-        "failed": sum(r["status"] not in RESULT_STATUSES for r in records),
-        "inaccurate": sum(r["status"] == "inaccurate" for r in records),
+        "runs": summary["runs"],
+        "failed": summary["failed"],
+        "inaccurate": summary["inaccurate"],
+        "build": summary["build"],
         "workers": workers,
-        "duration_s": duration,
-        "wall_s": closed - start,
-        "startup_s": ready - start,
-        "runs_s": done - ready,
-        "compute_s": sum(r["wall_s"] for r in records),
-        "per_run_s": sum(r["wall_s"] for r in records) / max(1, len(records)),
+        "duration_s": summary["duration_s"],
+        "step_s": summary["step_s"],
+        "algorithm": summary["algorithm"],
+        "wall_s": timed["wall_s"],
+        "sweep_wall_s": summary["wall_s"],
+        "compute_s": summary["compute_s"],
+        "per_run_s": summary["compute_s"] / runs,
     }
 
 
@@ -107,9 +111,6 @@ def run_native_benchmarks(
     steps: int = 5000,
     repeats: int = 5,
     rtf_duration: float = 5.0,
-    sweep_speeds: tuple[float, ...] = SWEEP_SPEEDS,
-    sweep_imbalances: tuple[float, ...] = SWEEP_IMBALANCES,
-    sweep_duration: float = 3.0,
     say: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Measure every target (see the module docstring) and write ``BENCHMARKS.md``."""
@@ -137,14 +138,16 @@ def run_native_benchmarks(
         results["rtf"] = real_time_factor(status.ssp, rtf_duration, STEP_S, min(repeats, 3))
         rtf = results["rtf"]
         say(f"target 4: real-time factor {rtf['stepping_rtf']:.3f} ({rtf['real_time_factor']:.3f} whole run)")
-        results["sweep"] = sweep_wall_time(status.ssp, sweep_speeds, sweep_imbalances, sweep_duration)
+        results["sweep"] = sweep_wall_time()
         say(f"target 5: {results['sweep']['runs']} runs in {results['sweep']['wall_s']:.1f} s")
+        say("target 6: nibble run recording every contract signal, against Ecos's command line")
+        results["recording"] = recording(status.ssp, STEP_S, min(repeats, 3), say=say)
     results.update(
         cpus=os.cpu_count(),
         loadavg_before=load_before,
         loadavg_after=os.getloadavg(),
         wall_s=time.perf_counter() - started,
-        sweep_grid=[len(sweep_speeds), len(sweep_imbalances)],
+        sweep_grid=[len(SWEEP_SPEEDS), len(SWEEP_IMBALANCES)],
     )
     out_dir.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out_dir / "benchmarks-native.json", json.dumps(results, indent=1, default=str))

@@ -13,6 +13,11 @@ TARGETS = {
     "system": ("front corner on native FMUs: our master's time per step / Ecos's", 2.0, "<="),
     "rtf": ("real-time factor at the default step (our master, native FMUs)", 0.05, "<="),
     "sweep": ("144-run sweep (55:90:1 mph x 0,15,28,36 g, 3 s each), wall time on 2 cores", 60.0, "<="),
+    "recording": (
+        "`nibble run` wall time per simulated second / Ecos's command line with --noCsv",
+        1.5,
+        "<=",
+    ),
 }
 
 
@@ -111,6 +116,7 @@ def _system_rows(r: Mapping[str, Any], reasons: list[str]) -> list[str]:
             _row(3, TARGETS["system"][0], "-", "system", _not_measured(why or "not run"), "x"),
             _row(4, TARGETS["rtf"][0], "-", "rtf", _not_measured(why or "not run")),
             _row(5, TARGETS["sweep"][0], "-", "sweep", _not_measured(why or "not run"), " s"),
+            _row(6, TARGETS["recording"][0], "-", "recording", _not_measured(why or "not run"), "x"),
         ]
     lines = []
     system = r["system"]
@@ -154,18 +160,50 @@ def _system_rows(r: Mapping[str, Any], reasons: list[str]) -> list[str]:
         )
     s = r["sweep"]
     speeds, imbalances = r["sweep_grid"]
-    what = f"{s['runs']}-run sweep ({speeds} speeds x {imbalances} imbalances, {s['duration_s']:g} s each)"
+    what = (
+        f"{s['runs']}-run sweep ({speeds} speeds x {imbalances} imbalances, {s['duration_s']:g} s each),"
+        f" `nibble sweep --runup none --workers {s['workers']}`"
+    )
     text = (
-        f"**{s['wall_s']:.1f} s** on {s['workers']} workers (cluster start {s['startup_s']:.1f} s, runs"
-        f" {s['runs_s']:.1f} s, {s['per_run_s']:.2f} s per run; {s['failed']} failed,"
-        f" {s.get('inaccurate', 0)} inaccurate: the coupling error over 5 % at 1 ms)"
+        f"**{s['wall_s']:.1f} s**, the whole command on its defaults: the {s['build']} build,"
+        f" {s['algorithm']}, {s['step_s'] * 1e3:g} ms ({s['sweep_wall_s']:.1f} s in the sweep with the"
+        " cluster's start,"
+        f" {s['per_run_s']:.2f} s per run; {s['failed']} failed, {s['inaccurate']} inaccurate: the coupling"
+        " error over 5 % at 1 ms)"
     )
     lines.append(_row(5, what, text, "sweep", _verdict(s["wall_s"], "sweep"), " s"))
     if not met(s["wall_s"], "sweep"):
         reasons.append(
-            f"**5 ({s['wall_s']:.0f} s)**: {s['runs']} runs x {s['per_run_s']:.2f} s / {s['workers']} workers"
-            f" + {s['startup_s']:.1f} s to start the cluster."
+            f"**5 ({s['wall_s']:.0f} s)**: {s['runs']} runs x {s['per_run_s']:.2f} s /"
+            f" {s['workers']} workers, and the rest of {s['sweep_wall_s']:.1f} s to start the cluster"
+            " and write the table and plots."
         )
+    return [*lines, *_recording_rows(r, reasons)]
+
+
+def _recording_rows(r: Mapping[str, Any], reasons: list[str]) -> list[str]:
+    rec = r.get("recording")
+    if rec is None:
+        return []
+    ecos = rec["ecos"]["wall_per_s"]
+    lines = []
+    for row in rec["rows"]:
+        what = (
+            f"`nibble run`, {rec['columns'] - 1} contract signals recorded ({row['recording']}) at"
+            f" {rec['step_s'] * 1e3:g} ms"
+        )
+        value = (
+            f"{row['wall_per_s']:.3f} s / Ecos {ecos:.3f} s per simulated second ="
+            f" **{row['wall_ratio']:.2f}x** (CPU {row['cpu_ratio']:.2f}x)"
+        )
+        lines.append(_row(6, what, value, "recording", _verdict(row["wall_ratio"], "recording"), "x"))
+        if not met(row["wall_ratio"], "recording"):
+            reasons.append(
+                f"**6, {row['recording']} ({row['wall_ratio']:.2f}x)**: a simulated second is"
+                f" {1 / rec['step_s']:.0f} steps of the master (table 3: its time per step against Ecos's)"
+                f" plus writing {rec['columns']} columns a row; Ecos's program costs {ecos:.3f} s per"
+                " simulated second, on parallel threads."
+            )
     return lines
 
 
@@ -208,7 +246,10 @@ def native_markdown(r: Mapping[str, Any]) -> str:
         " a small C host (nibble/engines/hosts/); it offers Jacobi only. *Own* time per step: the total"
         " minus the time inside the FMI calls, which our master's call hook times call by call (with"
         " their ctypes argument passing); Ecos's calls into trivial C FMUs cost tens of nanoseconds, so"
-        " its total is its own time. The sweep runs `nibble sweep`'s defaults (Gauss-Seidel, 1 ms).",
+        " its total is its own time. The sweep is `nibble sweep` on its defaults (the native build,"
+        " Gauss-Seidel, 1 ms). Target 6 times whole `nibble run` commands against Ecos's `ecos simulate"
+        " --noCsv`, in turn: the best 25 s run less the best 5 s run, over 20 s (start-up and loading"
+        " cancel); the CSV has every input and output of the interface contract at every step.",
         "",
     ]
     if problems:

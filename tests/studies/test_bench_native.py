@@ -98,7 +98,7 @@ def test_the_bench_writes_the_file_marks_targets_and_times_no_stale_fmu(referenc
     assert "**1, gauss-seidel (2.40x)**" in text and "9 FMI calls" in text  # the reason, from the figures
     tire = "Tire: pythonfmu / native time per step | - | >= 50x | **missed**: not measured"
     assert f"{tire} (stale: built from other C sources" in text
-    for number in (3, 4, 5):  # no current native front corner: said, not measured, marked missed
+    for number in (3, 4, 5, 6):  # no current native front corner: said, not measured, marked missed
         assert any(
             line.startswith(f"| {number} |") and "not measured (FrontCorner-native.ssp: needs" in line
             for line in text.splitlines()
@@ -119,8 +119,14 @@ def test_markdown_gives_every_figure_beside_its_target_and_the_reason_when_misse
         ],
         "rtf": {"stepping_rtf": 0.08, "us_per_step": 40.0, "step_s": 5e-4, "duration_s": 5.0,
                 "real_time_factor": 0.11},
-        "sweep": {"runs": 144, "failed": 0, "workers": 2, "duration_s": 3.0, "wall_s": 41.0, "startup_s": 3.0,
-                  "runs_s": 37.0, "per_run_s": 0.5},
+        "sweep": {"runs": 144, "failed": 0, "inaccurate": 12, "build": "native", "workers": 2,
+                  "duration_s": 3.0, "step_s": 1e-3, "algorithm": "gauss-seidel", "wall_s": 41.0,
+                  "sweep_wall_s": 38.0, "compute_s": 72.0, "per_run_s": 0.5},
+        "recording": {"step_s": 5e-4, "columns": 39, "ecos": {"wall_per_s": 0.040, "cpu_per_s": 0.040},
+                      "rows": [{"recording": "csv", "wall_per_s": 0.070, "cpu_per_s": 0.060,
+                                "wall_ratio": 1.75, "cpu_ratio": 1.5},
+                               {"recording": "npy", "wall_per_s": 0.050, "cpu_per_s": 0.048,
+                                "wall_ratio": 1.25, "cpu_ratio": 1.2}]},
         "sweep_grid": [36, 4], "cpus": 2, "wall_s": 90.0,
         "loadavg_before": (1.0, 1, 1), "loadavg_after": (1.2, 1, 1),
     }  # fmt: skip
@@ -143,9 +149,12 @@ def test_markdown_gives_every_figure_beside_its_target_and_the_reason_when_misse
         "| <= 0.05 | **missed** |"
     )
     assert "**4 (0.080)**: a simulated second is 2000 steps of 40.0 us" in text
-    assert "**41.0 s** on 2 workers" in row(5, "144-run sweep") and row(5, "144").endswith(
-        "| <= 60 s | met |"
-    )
+    assert "**41.0 s**, the whole command on its defaults: the native build" in row(5, "144-run sweep")
+    assert row(5, "144").endswith("| <= 60 s | met |")
+    csv, npy = row(6, "`nibble run`, 38 contract signals recorded (csv)"), row(6, "`nibble run`, 38 contract")
+    assert "**1.75x** (CPU 1.50x) | <= 1.5x | **missed** |" in csv and "**6, csv (1.75x)**" in text
+    assert any(line.startswith("| 6 |") and "(npy)" in line and line.endswith("| met |") for line in lines)
+    assert npy == csv
     assert "Not measured" not in text
 
 
