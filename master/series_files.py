@@ -119,7 +119,7 @@ class SeriesFile:
         except OSError:
             pass  # the file keeps its whole rows; its status says why it ends early
         if self.broken is not None:
-            status, reason = "failed", f"{self.broken.strerror} writing {self.path} ({reason or status})"
+            status, reason = "failed", f"{self.broken.strerror} writing {self.path}"
         try:
             self._conclude(status, reason)
         finally:
