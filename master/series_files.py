@@ -30,6 +30,7 @@ when the run ends and removed when a new run starts at that path.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 from collections.abc import Mapping, Sequence
@@ -176,8 +177,9 @@ class CsvFile(SeriesFile):
     """The CSV format of the module docstring."""
 
     def _prologue(self) -> bytes:
-        header = ",".join(["time", *self.columns])
-        return (self._status_line("running") + header + "\n").encode()
+        header = io.StringIO()  # csv quotes a name with a comma (FMI's structured a[1,2])
+        csv.writer(header, lineterminator="\n").writerow(["time", *self.columns])
+        return (self._status_line("running") + header.getvalue()).encode()
 
     @staticmethod
     def _status_line(text: str) -> str:

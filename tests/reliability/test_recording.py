@@ -132,3 +132,13 @@ def test_a_file_whose_run_was_killed_holds_the_rows_written_so_far(tmp_path, kin
     else:
         content = read_csv(path)
         assert content.status == "running" and content.columns["b"].tolist() == [2.0, 4.0, 6.0]
+
+
+def test_a_column_name_with_a_comma_reads_back(tmp_path):
+    """FMI's structured names may hold commas (``x[1,2]``): the CSV header quotes them."""
+    path = tmp_path / "run.csv"
+    file = CsvFile(path)
+    file.start(["unit.x[1,2]", "unit.y"])
+    file.write(0, np.array([0.0]), np.array([[1.0, 2.0]]))
+    file.finish("complete")
+    assert read_csv(path).columns == {"unit.x[1,2]": [1.0], "unit.y": [2.0]}
