@@ -45,6 +45,8 @@ from .atomic import atomic_path
 #: Bytes reserved for the CSV's status line (with its newline): rewritten in place at the end.
 STATUS_LINE_BYTES = 512
 STATUSES = ("complete", "inaccurate", "diverged", "failed", "interrupted")
+#: Rows encoded at a time: the CSV text of 1024 rows of 40 columns is ~0.8 MB (and its copies).
+ENCODE_ROWS = 1024
 
 
 def status_path(path: Path) -> Path:
@@ -142,9 +144,11 @@ class SeriesFile:
                 raise  # else the disk is full: the file's own status says what happened
 
     def _append_rows(self, table: np.ndarray) -> None:
-        self._append(self._encode(table))
-        self.rows += len(table)
-        self.last_time = float(table[-1, 0])
+        for start in range(0, len(table), ENCODE_ROWS):  # a bounded text at a time
+            part = table[start : start + ENCODE_ROWS]
+            self._append(self._encode(part))
+            self.rows += len(part)
+            self.last_time = float(part[-1, 0])
         self._rows_written()
 
     def _append(self, data: bytes | memoryview) -> None:

@@ -18,10 +18,11 @@ import numpy as np
 
 from .nvh import SUMMARY_VARIABLES, Chunk, NibbleSummary, summary_from_chunks
 
-#: Rows kept in memory (time and 8 variables: 72 bytes a row, ~19 MB); later rows go to a file.
-MEMORY_ROWS = 1 << 18
+#: Rows kept in memory (time and 8 variables: 72 bytes a row, ~1.2 MB: 8 s at the default
+#: 0.5 ms step); later rows go to a file.
+MEMORY_ROWS = 1 << 14
 #: Rows read back at a time.
-READ_ROWS = 1 << 16
+READ_ROWS = 1 << 12
 
 
 class SummaryRows:

@@ -133,11 +133,14 @@ def memory_markdown(r: dict[str, Any]) -> str:
         lines.append(f"| {s['name']} | {s['ratio']:.3f} | <= {r['target_ratio']:g} | {verdict} |")
     lines += [
         "",
-        "Why it holds: the master streams each block of rows to the CSV as the run goes (nothing of"
-        " the time series is kept in memory), the coupling keeps the last three committed samples,"
-        " the energy monitor keeps sums, and the summary is read back from the CSV in streaming"
-        " passes (`--plot` reads at most 20 000 points and the last 2^20 samples of the SW"
-        " acceleration). What grows with the duration is the CSV on disk.",
+        "Why it holds: the master hands each chunk of 4096 rows to the file as the run goes, which"
+        " formats 1024 at a time (nothing of the time series is kept in memory), the coupling keeps"
+        " the last three committed samples, the energy monitor keeps sums, and the summary variables"
+        " that the summary and"
+        " the plot read (9 columns, 72 bytes a step) are kept in memory for the first 2^14 steps"
+        " (1.2 MB) and in an unnamed temporary file after that (`nibble/recorded.py`; `--plot`"
+        " reads at most 20 000 points and the last 2^20 samples of the SW acceleration). What grows"
+        " with the duration is the files on disk.",
         "",
     ]
     return "\n".join(lines)
