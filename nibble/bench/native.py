@@ -141,7 +141,7 @@ def run_native_benchmarks(
         results["sweep"] = sweep_wall_time()
         say(f"target 5: {results['sweep']['runs']} runs in {results['sweep']['wall_s']:.1f} s")
         say("target 6: nibble run recording every contract signal, against Ecos's command line")
-        results["recording"] = recording(status.ssp, STEP_S, min(repeats, 3), say=say)
+        results["recording"] = recording(status.ssp, STEP_S, repeats, say=say)
     results.update(
         cpus=os.cpu_count(),
         loadavg_before=load_before,

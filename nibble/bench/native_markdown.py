@@ -199,12 +199,30 @@ def _recording_rows(r: Mapping[str, Any], reasons: list[str]) -> list[str]:
         lines.append(_row(6, what, value, "recording", _verdict(row["wall_ratio"], "recording"), "x"))
         if not met(row["wall_ratio"], "recording"):
             reasons.append(
-                f"**6, {row['recording']} ({row['wall_ratio']:.2f}x)**: a simulated second is"
-                f" {1 / rec['step_s']:.0f} steps of the master (table 3: its time per step against Ecos's)"
-                f" plus writing {rec['columns']} columns a row; Ecos's program costs {ecos:.3f} s per"
-                " simulated second, on parallel threads."
+                f"**6, {row['recording']} ({row['wall_ratio']:.2f}x)**: " + _recording_reason(r, row)
             )
     return lines
+
+
+def _recording_reason(r: Mapping[str, Any], row: Mapping[str, Any]) -> str:
+    """Where a simulated second of ``nibble run`` goes: the master's steps (table 3), the rest."""
+    rec = r["recording"]
+    steps = 1 / rec["step_s"]
+    ecos = rec["ecos"]["wall_per_s"]
+    loop = next(
+        (x["ours_total_us"] for x in r.get("system", {}).get("rows", [])
+         if x["algorithm"] == "gauss-seidel" and x["recorded"]),
+        None,
+    )  # fmt: skip
+    if loop is None:
+        return f"{steps:.0f} steps of the master and the recording; Ecos's program: {ecos:.3f} s."
+    stepping = loop * 1e-6 * steps
+    return (
+        f"a simulated second is {steps:.0f} steps; the master's steps alone (table 3, Gauss-Seidel, the"
+        f" connected variables read) take {stepping:.3f} s, {stepping / ecos:.2f}x Ecos's whole program"
+        f" ({ecos:.3f} s, its FMUs stepped on parallel threads); writing, the summary and the rest add"
+        f" {row['wall_per_s'] - stepping:.3f} s."
+    )
 
 
 def _detail(title: str, block: Mapping[str, Any] | None) -> list[str]:
