@@ -53,7 +53,7 @@ def variables_of(description: Any) -> dict[str, Variable]:
 
 def describe_minimum(minimum: float) -> str:
     """``>= m``; ``> 0`` for the smallest positive double (FMI's min is inclusive, so "> 0" is
-    declared as that number, see nibble.build)."""
+    declared as that number, see fmus.packaging.pythonfmu_fmu)."""
     return "> 0" if minimum == math.ulp(0.0) else f">= {minimum:g}"
 
 

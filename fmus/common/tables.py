@@ -10,7 +10,7 @@ per variable, cells separated by ``|``. Columns (by header name, any order):
 * ``name``; ``unit`` (FMI/Modelica unit string; empty or ``1`` for dimensionless);
 * ``default`` (parameters) or ``start`` (signals): a number, ``true``/``false``, or a number
   followed by a conversion to SI: ``5 lbf`` (times lbf in N), ``0.0281 /lbf`` (per lbf),
-  ``412 mm``;
+  ``412 mm``, ``1 deg``;
 * ``limits``: comma-separated ``> a``, ``>= a``, ``<= b`` or ``in {0, 1}`` (an Integer choice);
 * ``options``: comma-separated ``tunable``, ``integer``, ``boolean``;
 * ``description``.
@@ -18,6 +18,7 @@ per variable, cells separated by ``|``. Columns (by header name, any order):
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Mapping
 from functools import cache
@@ -28,13 +29,14 @@ from .variables import Param, Signal
 # Unit constants as scipy.constants defines them, operation for operation (the same bits, so the
 # derived values and the generated C do not change), without the half second its import takes:
 # the international inch, foot, yard and mile, the avoirdupois pound (7000 grains) and standard
-# gravity (both exact by definition, NIST SP 811 B.8).
+# gravity (both exact by definition, NIST SP 811 B.8), the degree.
 _FOOT = 12 * 0.0254
 mph = 1760 * (3 * _FOOT) / (60 * 60.0)  # m/s per mile per hour
 lbf = 7000 * 64.79891e-6 * 9.80665  # N per pound-force
+degree = math.pi / 180  # rad per degree
 
 #: Conversions a default may name (value in SI per unit named).
-CONVERSIONS: Mapping[str, float] = {"lbf": lbf, "mm": 1e-3, "mph": mph}
+CONVERSIONS: Mapping[str, float] = {"lbf": lbf, "mm": 1e-3, "mph": mph, "deg": degree}
 
 
 class DeclarationError(ValueError):
@@ -101,6 +103,13 @@ def limits(text: str, where: str) -> dict[str, object]:
     return found
 
 
+def signal_limits(text: str, where: str) -> dict[str, float]:
+    """The range of a signal's ``limits`` cell: ``minimum`` and ``maximum``, both inclusive."""
+    bounds = limits(text, where)
+    bounds.pop("exclusive_minimum", None)
+    return bounds  # type: ignore[return-value]
+
+
 def _unit(row: Mapping[str, str]) -> str:
     return row.get("unit", "") or ""
 
@@ -142,7 +151,13 @@ def signals(path: Path, heading: str) -> tuple[Signal, ...]:
     for row in read_tables(path)[heading]:
         where = f"{path.name}, {heading} {row['name']}"
         start = _number(row["start"], where) if row.get("start") else 0.0
-        bounds = limits(row.get("limits", ""), where)
-        bounds.pop("exclusive_minimum", None)
+        bounds = signal_limits(row.get("limits", ""), where)
         out.append(Signal(row["name"], _unit(row), row["description"], start, **bounds))  # type: ignore[arg-type]
     return tuple(out)
+
+
+def constants(path: Path, heading: str) -> dict[str, float]:
+    """The ``name``/``value`` rows of the table ``heading`` of ``path`` (a value may name a
+    conversion, as a default does)."""
+    rows = read_tables(path)[heading]
+    return {row["name"]: _number(row["value"], f"{path.name}, {heading} {row['name']}") for row in rows}

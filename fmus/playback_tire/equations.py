@@ -49,12 +49,17 @@ acts on ``x_hub`` itself: a rolling tire has no static fore-aft spring to ground
 make the unit a pure force source (the hub force is then exactly the played-back force).
 
 ``Fy_contact = C_alpha * toe`` (the thesis's steady slip, as ``Tire`` with ``relaxation_length = 0``
-and ``contact_velocity_slip`` off) and ``Mz_contact = 0`` (no contact-patch model; its ``vy_contact``
+and ``toe_only_slip_angle`` on) and ``Mz_contact = 0`` (no contact-patch model; its ``vy_contact``
 input is not used). Left out: tread-ring dynamics and the tangential
 force of run-out (effective rolling radius variation), both of which ``Tire`` models.
 
 The equations are stated once in sympy (``derive.py``) and evaluated here through the code it
 generates (``generated.py``), the same code as the native build's C.
+
+The glue around them (the initial state, the exact spin-angle advance, the input vector: ~30
+lines) is written here and again in ``native/playback_tire_unit.c`` (81 lines). It is control flow
+and data layout, not equations; generating it from a description would take a second printer per
+language for less than it replaces, and the native equality tests hold the two builds together.
 """
 
 from __future__ import annotations

@@ -22,8 +22,8 @@ Sign conventions (DESIGN sec. 2, ISO 8855: X forward, Z up, Y left/outboard):
   ``relaxation_length``, ``Fy = C_alpha alpha'``, aligning moment ``-pneumatic_trail Fy`` and the
   turn-slip yaw moment ``-C_Mphi toe_rate / speed`` (``C_Mphi = C_Fkappa b^2 / 3``) relaxed over
   ``turn_slip_relaxation_length``. A wheel steered left (toe > 0) is pushed left; a positive toe
-  rate meets a negative (opposing) moment. With ``relaxation_length = 0``, ``contact_velocity_slip``
-  and ``contact_moment`` off this is the thesis's ``Fy_contact = C_alpha * toe`` and no moment.
+  rate meets a negative (opposing) moment. With ``relaxation_length = 0``, ``toe_only_slip_angle``
+  and ``no_contact_moment`` on this is the thesis's ``Fy_contact = C_alpha * toe`` and no moment.
 * ``wheel_angle`` is the hub's spin angle about +Y (forward rolling positive), the integral of the
   wheel's spin rate: ``spin_angle + phi_H`` with ``d(spin_angle)/dt = speed / R``. It is a state,
   so a speed ramp (run-up) gives the right angle.
@@ -70,6 +70,13 @@ Defaults are the F-150 case (DESIGN sec. 9, nibble/parameter_sets.py ``F150``), 
 that applies no parameter set gets it: 28 g on the rim (``counterbalance_mass``) at 75 mph (the
 ``speed`` input's start value), the calibrated ``C_alpha = 60 kN/rad``, transient slip and the
 contact moment on. The thesis set puts the 28 g on the tread ring and uses Table 3.1's ks.
+
+The glue around the generated equations (the parameter vector, the force-variation source from
+the fixed-hub transfer, the hub path over a step, the exact spin-angle advance, the initial state:
+~200 lines) is written here and again in C (``native/tire_unit.c`` and ``tire_uniformity.c``, 364
+lines). It is control flow and data layout, not equations: generating it would need a second
+description language with its own Python and C printers, more code than the glue, and the native
+equality tests (1e-9 on the unit's acceptance inputs; in practice ~1e-13) hold the two together.
 """
 
 from __future__ import annotations

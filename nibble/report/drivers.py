@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from ..defaults import IMBALANCE_G
 from ..nvh import NibbleSummary
 from ..studies import cases as studies
 from .runs import Runner
@@ -17,8 +18,8 @@ DEPARTURES: tuple[tuple[str, dict[str, object]], ...] = (
     ("Fy at the contact point (App. C: at the wheel centre)", {"suspension.appendix_c_lateral_force": True}),
     ("strut damper on its own axis (App. C: whole mount velocity)", {"suspension.appendix_c_damper": True}),
     ("transient slip, relaxation length 0.45 m", {"tire.relaxation_length": 0.0}),
-    ("slip from the contact-point velocity (not toe only)", {"tire.contact_velocity_slip": False}),
-    ("aligning and turn-slip moment Mz_contact", {"tire.contact_moment": False}),
+    ("slip from the contact-point velocity (not toe only)", {"tire.toe_only_slip_angle": True}),
+    ("aligning and turn-slip moment Mz_contact", {"tire.no_contact_moment": True}),
     ("imbalance as a rim weight (thesis: on the tread ring)",
      {"tire.counterbalance_mass": 0.0, "tire.imbalance_mass": 0.028}),
     ("stick-slip column friction (thesis: eq. 5.6 element)", {"steering.friction_model": 0}),
@@ -46,7 +47,7 @@ def _cells(s: NibbleSummary | None, base: NibbleSummary | None) -> str:
     )
 
 
-def departures_section(runner: Runner, speed_mph: float = 70.0, imbalance_g: float = 28.0) -> str:
+def departures_section(runner: Runner, speed_mph: float = 70.0, imbalance_g: float = IMBALANCE_G) -> str:
     cases = [runner.case("F150", speed_mph, imbalance_g)]
     for _, overrides in DEPARTURES:
         extra = dict(overrides)

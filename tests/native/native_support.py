@@ -10,13 +10,13 @@ from pathlib import Path
 import numpy as np
 from scipy.constants import lbf
 
+from fmus.packaging.native_fmu import native_units
 from fmus.tire.equations import TireModel
 from master.safety import read_model_description
-from nibble import native_build
 from nibble.studies.tire import SPEED_20MPH, SPEED_70MPH, hub_oscillation
 
 #: The units with a native build (fmus/<unit>/native/).
-NATIVE_MODELS = tuple(u.model_identifier for u in native_build.native_units())
+NATIVE_MODELS = tuple(u.model_identifier for u in native_units())
 
 #: "within 1e-9 relative" of the issue.
 RELATIVE = 1e-9
@@ -172,7 +172,7 @@ CASES: tuple[Case, ...] = (
         "steady_slip_no_moment",
         _speed(SPEED_70MPH, _toe_oscillation(1e-3, 2 * math.pi * 4.0)),
         0.5,
-        parameters={"relaxation_length": 0.0, "contact_velocity_slip": False, "contact_moment": False},
+        parameters={"relaxation_length": 0.0, "toe_only_slip_angle": True, "no_contact_moment": True},
     ),
     Case("Tire", "standing_yaw_spring", _toe_oscillation(1e-3, 2 * math.pi * 5.0, speed=0.0), 0.3),
     # the two other readings of the held hub inputs, on a moving hub at the thesis's 4 ms step
@@ -220,7 +220,7 @@ CASES: tuple[Case, ...] = (
         "printed_free_lengths",
         _suspension_sines,
         0.5,
-        parameters={"free_lengths_from_equilibrium": False},
+        parameters={"free_lengths_as_given": True},
     ),
     Case("Suspension", "short_substeps", _suspension_sines, 0.3, parameters={"max_substep": 2.5e-4}),
     # Suspension, App. C switches and the contact moment (tests/suspension/test_suspension_appendix_c.py)
@@ -249,6 +249,24 @@ CASES: tuple[Case, ...] = (
         1.0,
         0,
         parameters={"opposite_corner": True, "empirical_column_slip": True, **_HANDS},
+    ),
+    # Steering with the hydraulic assist (tests/steering/test_steering_assist.py): a boost ratio of
+    # 2 (B = 2 Ktbar / r_p) with a 10 ms lag, and one saturating without lag (linear to 1 mrad)
+    _steering_case(
+        "model1_assist_lagged_15lbf",
+        15.0,
+        13.8,
+        1.0,
+        1,
+        parameters={"B": 27566.0, "assist_time_constant": 0.01},
+    ),
+    _steering_case(
+        "model0_assist_saturating_30lbf",
+        30.0,
+        9.0,
+        1.0,
+        0,
+        parameters={"B": 27566.0, "assist_linear_windup": 1e-3, "assist_force_max": 60.0},
     ),
     # PlaybackTire (tests/playback_tire/test_playback_tire.py)
     Case(

@@ -13,9 +13,9 @@ import pytest
 import sympy as sp
 
 from fmus.common import c_variables, codegen_c
+from fmus.packaging import native_fmu as build
 from fmus.registry import UNITS
 from master.safety import check_fmu_archive
-from nibble import native_build
 from nibble.defaults import REPO
 
 
@@ -25,11 +25,11 @@ def _c_unit(package: str) -> codegen_c.CUnit:
     return importlib.import_module(f"{package}.derive").c_unit()
 
 
-@pytest.mark.parametrize("unit", native_build.native_units(), ids=lambda u: u.model_identifier)
+@pytest.mark.parametrize("unit", build.native_units(), ids=lambda u: u.model_identifier)
 def test_generated_c_on_disk_is_a_fresh_derivation(unit):
     """Each unit's derive.py writes its C (c_unit) beside its generated.py."""
     files = _c_unit(unit.package).files()
-    assert {p.parent for p in files} == {native_build.native_dir(unit)}
+    assert {p.parent for p in files} == {build.native_dir(unit)}
     for path, text in files.items():
         assert path.read_text() == text, f"{path} is stale: run python -m {unit.package}.derive"
 
@@ -45,11 +45,11 @@ def test_the_printer_writes_powers_as_the_python_printer_evaluates_them():
 
 
 def _library(source: Path, out: Path) -> ctypes.CDLL:
-    cc = native_build.compiler()
+    cc = build.compiler()
     if cc is None:
         pytest.skip("no C compiler")
-    flags = [f for f in native_build.CFLAGS if not f.startswith("-fvisibility")]  # export the functions
-    include = f"-I{native_build.COMMON_NATIVE}"
+    flags = [*build.CFLAGS, "-DNIBBLE_VISIBLE_INTERNALS"]  # export the generated functions
+    include = f"-I{build.COMMON_NATIVE}"
     subprocess.run([cc, *flags, include, "-shared", "-o", str(out), str(source), "-lm"], check=True)
     return ctypes.CDLL(str(out))
 
@@ -117,6 +117,7 @@ def test_suspension_c_equals_the_python_generated_code_bit_for_bit(tmp_path):
 
 def _call_c(lib: ctypes.CDLL, function: codegen_c.CFunction, args: list) -> list[list[float]]:
     """One generated C function on ``args`` (its constants computed first, as the glue does)."""
+    args = args[: len(function.function.arguments)]  # the Python's constants are computed here
     c_args = [ctypes.c_double(a) if isinstance(a, float) else _array(a) for a in args]
     if function.has_constants:
         position = [a.name for a in function.function.arguments].index(function.constant)
@@ -128,7 +129,7 @@ def _call_c(lib: ctypes.CDLL, function: codegen_c.CFunction, args: list) -> list
     return [list(o) for o in outputs]
 
 
-@pytest.mark.parametrize("unit", native_build.native_units(), ids=lambda u: u.model_identifier)
+@pytest.mark.parametrize("unit", build.native_units(), ids=lambda u: u.model_identifier)
 def test_every_generated_c_function_equals_its_python_function_bit_for_bit(unit, tmp_path):
     """The C and the Python of each function come from the same Function after the same cse:
     the same bits at random arguments (positive, so that no square root or logarithm fails)."""
@@ -145,7 +146,11 @@ def test_every_generated_c_function_equals_its_python_function_bit_for_bit(unit,
                 else rng.uniform(0.5, 2.0, len(a.symbols)).tolist()
                 for a in function.function.arguments
             ]
-            python = getattr(generated, function.function.name)(*args)
+            name = function.function.name
+            if function.function.constant is not None:  # the Python takes its constants last too
+                position = [a.name for a in function.function.arguments].index(function.constant)
+                args = [*args, getattr(generated, f"{name}_constants")(args[position])]
+            python = getattr(generated, name)(*args)
             python = python if len(function.function.results) > 1 else (python,)
             for c_values, py_values in zip(_call_c(lib, function, args), python, strict=True):
                 assert np.array_equal(np.array(c_values), np.ravel(py_values)), function.name
@@ -155,7 +160,7 @@ def test_every_generated_c_function_equals_its_python_function_bit_for_bit(unit,
 def test_variable_table_of_every_unit_matches_its_pythonfmu_build(fmu_path, unit):
     """Also for the units without native glue: the table is generated the same way for all."""
     root = check_fmu_archive(fmu_path(unit.model_identifier))
-    native_build.check_against_model_description(unit, root)
+    build.check_against_model_description(unit, root)
     header = c_variables.header(unit.model, unit.folder)
     assert f"extern const NibbleUnitCode {unit.folder}_code;" in header
 
@@ -187,15 +192,46 @@ int main(void) {
 def test_nibble_pow2_is_the_c_librarys_pow_of_2(tmp_path):
     """nibble_math.h: the same bits as pow(x, 2.0) (Python's x**2) over random doubles of every
     magnitude, including the ~0.1 % where pow differs from x * x."""
-    cc = native_build.compiler()
+    cc = build.compiler()
     if cc is None:
         pytest.skip("no C compiler")
     source = tmp_path / "check.c"
     source.write_text(_POW2_CHECK)
     program = tmp_path / "check"
     subprocess.run(
-        [cc, *native_build.CFLAGS, f"-I{native_build.COMMON_NATIVE}", "-o", str(program), str(source), "-lm"],
+        [cc, *build.CFLAGS, f"-I{build.COMMON_NATIVE}", "-o", str(program), str(source), "-lm"],
         check=True,
     )
     done = subprocess.run([str(program)], capture_output=True, text=True)
     assert done.returncode == 0, done.stdout
+
+
+@pytest.mark.parametrize("friction_model", (0, 1))
+def test_steering_c_with_the_assist_on_equals_the_python_at_random_states(tmp_path, friction_model):
+    """A boost ratio of 2 with a 10 ms lag (and one that saturates): the variant's per-call
+    functions in C and Python at random states around the operating range, bit for bit."""
+    from fmus.steering import generated as gen
+    from fmus.steering.equations import SteeringModel
+
+    c_unit = _c_unit("fmus.steering")
+    lib = _library(c_unit.directory / f"{c_unit.stem}.c", tmp_path / "steering.so")
+    by_name = {f.function.name: f for f in c_unit.functions}
+    rng = np.random.default_rng(23)
+    scale = np.array([1e-4, 1e-7, 1e-2, 1e-2, 1e-5, 1.0, 1e-6, 1e-3, 50.0, 2e3, 1e-3, 0.3, 1e-3, 1e-2, 300.0])
+    for assist in ({"assist_time_constant": 0.01}, {"assist_linear_windup": 1e-3, "assist_force_max": 60.0}):
+        model = SteeringModel(
+            {"friction_model": friction_model, "B": 27566.0, "opposite_corner": True, **assist}
+        )
+        c = model.constants
+        for kind in ("rhs", "jacobian_entries", "outputs"):
+            function = by_name[f"{kind}_{model.variant}"]
+            getattr(lib, function.name).restype = None
+            for _ in range(50):
+                x = (rng.normal(size=len(gen.STATE_NAMES)) * scale).tolist()
+                x[gen.STATE_NAMES.index("F_rack_variance")] = abs(x[gen.STATE_NAMES.index("F_rack_variance")])
+                u = [float(rng.normal(0.0, 80.0))]
+                python = getattr(gen, function.function.name)(
+                    x, u, c, getattr(gen, f"{function.function.name}_constants")(c)
+                )
+                (c_values,) = _call_c(lib, function, [x, u, c])
+                assert np.array_equal(np.array(c_values), np.array(python)), function.name

@@ -10,14 +10,15 @@ import os
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO, _environment, _pythonpath
 
 from master.observers import read_csv, read_status
 from nibble.cli import main
 
+REPO = Path(__file__).resolve().parents[2]
 #: What the injected disk takes of the CSV before it is full: the status line, the header and
 #: the start row, then part of the first chunk.
 DISK_BYTES = 20_000
@@ -82,7 +83,7 @@ def test_a_run_on_a_real_full_filesystem_ends_failed_with_one_line(tmp_path):
         capture_output=True,
         text=True,
         cwd=REPO,
-        env=_pythonpath(_environment(tmpdir)),
+        env={**os.environ, "TMPDIR": str(tmpdir), "PYTHONPATH": str(REPO), "MPLBACKEND": "Agg"},
         timeout=300,
     )
     assert done.returncode == 1, done.stdout + done.stderr

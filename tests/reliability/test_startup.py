@@ -7,8 +7,9 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
-from conftest import REPO
+REPO = Path(__file__).resolve().parents[2]
 
 #: Imported only by the commands that use them.
 HEAVY = ("scipy", "dask", "distributed", "matplotlib", "sympy", "libcosimpy", "ecospy", "tqdm")
@@ -29,10 +30,10 @@ def test_the_command_line_parser_imports_no_heavy_library():
 
 
 def test_the_unit_constants_are_scipys_to_the_bit():
-    """mph and lbf without importing scipy.constants: the same float, so no value derived from
-    them (a default in a declarations table, a generated C constant) changes."""
+    """mph, lbf and the degree without importing scipy.constants: the same float, so no value
+    derived from them (a default in a declarations table, a generated C constant) changes."""
     import scipy.constants
 
-    from fmus.common.tables import lbf, mph
+    from fmus.common.tables import degree, lbf, mph
 
-    assert mph == scipy.constants.mph and lbf == scipy.constants.lbf
+    assert (mph, lbf, degree) == (scipy.constants.mph, scipy.constants.lbf, scipy.constants.degree)
