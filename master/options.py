@@ -10,7 +10,7 @@ from typing import Any
 from .algorithms import DEFAULT_ALGORITHM
 from .execution import CallHook
 from .monitor import DEFAULT_ENERGY_TOLERANCE
-from .observers import ProgressCallback
+from .observers import Output, ProgressCallback, Sink
 
 InputFunction = Callable[[float], Mapping[str, Any]]
 #: Asked after every step: a reason (e.g. "SIGINT") stops the run as interrupted.
@@ -42,8 +42,10 @@ class RunOptions:
         unless record_connected=False. A connected input's value at t_{n+1} is its end-of-step
         value (with refresh_outputs; else the value it held over [t_n, t_{n+1}]); an input
         driven by `inputs` shows the value it held over [t_n, t_{n+1}].
-    out_csv: stream the time series there (see master.observers for the format).
-    keep_in_memory: also keep the time series in `Result` (False: only the CSV has them).
+    out_csv: stream the time series there: a path (CSV, or NPY for ``.npy``; master.series_files)
+        or a `master.observers.Output` (every n-th step, some of the columns, files to remove).
+    keep_in_memory: also keep the time series in `Result` (False: only the file has them).
+    listeners: more sinks of the rows (`master.observers.Sink`), e.g. a summary as the run goes.
     progress: called as progress(steps_done, steps_total, time).
     should_stop: asked after every step; a reason ends the run as interrupted.
     refresh_outputs: set each FMU's inputs to their end-of-step values before reading its
@@ -62,8 +64,9 @@ class RunOptions:
     parameter_set: str | None = None
     parameters: Mapping[str, Any] | None = None
     record: Sequence[str] | None = None
-    out_csv: Path | str | None = None
+    out_csv: Path | str | Output | None = None
     keep_in_memory: bool = True
+    listeners: Sequence[Sink] = ()
     progress: ProgressCallback | None = None
     should_stop: StopRequest | None = None
     inputs: InputFunction | None = None
