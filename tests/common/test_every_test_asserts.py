@@ -17,7 +17,12 @@ TESTS = Path(__file__).resolve().parents[1]
 #: pytest's own ways of failing a test.
 PYTEST_CHECKS = {"raises", "warns", "fail", "deprecated_call"}
 #: Functions of the product that raise when what they check is wrong (a test may be one call).
-PRODUCT_CHECKS = {"validate_ssd_schema", "validate_ssv_schema", "check_against_model_description"}
+PRODUCT_CHECKS = {
+    "validate_ssd_schema",
+    "validate_ssv_schema",
+    "check_against_model_description",
+    "check_scheduler",
+}
 
 FunctionNode = ast.FunctionDef | ast.AsyncFunctionDef
 
