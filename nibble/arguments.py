@@ -150,8 +150,9 @@ def _shown(path: Path) -> str:
 #: The builds of the units (README, "Two builds"): the native C FMUs, the default when they are
 #: built, and the pythonfmu FMUs, the reference (plain-Python equations).
 BUILDS = ("native", "pythonfmu")
-#: Generation tools of each build's FMUs (the modelDescription's generationTool starts with it).
-GENERATION_TOOLS = {"nibble native_build": "native", "PythonFMU": "pythonfmu"}
+#: Generation tools of each build's FMUs (the modelDescription's generationTool starts with it;
+#: older native FMUs say "nibble native_build").
+GENERATION_TOOLS = {"nibble native": "native", "PythonFMU": "pythonfmu"}
 
 
 def add_system_arguments(p: argparse.ArgumentParser, option: str = "--ssp") -> None:

@@ -235,7 +235,7 @@ def native_model_description(source_fmu: Path, unit: Unit, staged: StagedSources
     root = _model_description(source_fmu)
     check_against_model_description(unit, root)
     root.set("guid", "{" + guid + "}")
-    root.set("generationTool", "nibble build (C99, sympy-generated equations)")
+    root.set("generationTool", "nibble native build (C99, sympy-generated equations)")
     now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0)
     root.set("generationDateAndTime", now.isoformat().replace("+00:00", "Z"))
     cs = root.find("CoSimulation")
