@@ -64,29 +64,12 @@ _GUARDED_LIBRARIES: set[str] = set()
 def guard_export_layer_exit(resources: str | None) -> list[str]:
     """Make the exit of this process safe for the FMU binary next to ``resources`` (Linux).
 
-    pythonfmu 0.7.0's export layer (``PySlaveInstance.cpp``) keeps its interpreter guard in a
-    namespace-scope ``std::shared_ptr<PyState> pyState`` and resets it twice when the library
-    goes away: its C++ static destructor, and ``onLibraryUnload`` (``__attribute__((destructor))``)
-    calling ``finalizePythonInterpreter()``, i.e. ``pyState = nullptr``. On ``dlclose`` the latter
-    runs first and the order is harmless. At process exit it is reversed: ``exit()`` runs the
-    static destructor (registered with ``__cxa_atexit`` when the library was loaded), which frees
-    the ``make_shared`` block (144-byte heap chunk) but leaves the pointer in ``pyState``; then
-    ``_dl_fini`` runs ``onLibraryUnload``, which releases that freed block once more: an atomic
-    decrement of the word at offset 8 of a free chunk, where glibc keeps the chunk's ``bk`` link
-    (or, once reused, a live object's data). The next ``free`` that walks that list aborts
-    ("corrupted double-linked list", "free(): corrupted unsorted chunks"). A library is still
-    loaded at exit whenever the host never unloads it, and always for the first pythonfmu
-    binary of a process: it defines the process's ``STB_GNU_UNIQUE`` C++ symbols, which makes
-    glibc mark it not unloadable.
-
-    The guard registers the library's own ``finalizePythonInterpreter`` with ``__cxa_atexit``
-    now, after the static destructor was registered, so that ``exit()`` calls it first: it
-    releases ``pyState`` exactly once and leaves it null, and the static destructor and
-    ``onLibraryUnload`` then find nothing to release. The library is pinned (``RTLD_NODELETE``)
-    so that the registered function stays mapped until exit. ``RTLD_NOLOAD`` finds the copy the
-    host loaded (by file identity) and never loads another. In a Python host the handler runs
-    after ``Py_Finalize`` and calls no Python; in a C host whose FMU started Python it performs
-    the ``Py_Finalize`` that the static destructor would have performed.
+    pythonfmu 0.7.0's export layer releases its interpreter guard twice at process exit (its
+    static destructor, then ``onLibraryUnload``), which corrupts the heap and aborts the process.
+    This registers the binary's own ``finalizePythonInterpreter`` with ``__cxa_atexit`` so that it
+    runs first and the other two find nothing to release; the binary is pinned (``RTLD_NODELETE``)
+    so the handler stays mapped. Cause, evidence and measurements: docs/THIRD_PARTY_TOOLS.md,
+    "Process exit".
 
     Returns the libraries guarded by this call (none when already guarded, not loaded, or on
     any error: it never raises, since an exception must not reach pythonfmu).
