@@ -10,8 +10,9 @@ from pathlib import Path
 
 from .defaults import DEFAULT_SYSTEM, NATIVE_SYSTEM, REPO, mph
 
-#: Exit statuses of every command (README, "Safety and failure behaviour"): a run that failed or
-#: diverged (or a check that found problems), and bad input. Interrupted: 128 + the signal number.
+#: Exit statuses of every command (docs/USER_GUIDE.md, "Safety and failure behaviour"): a run
+#: that failed or diverged (or a check that found problems), and bad input. Interrupted: 128 +
+#: the signal number.
 EXIT_RUN_FAILED, EXIT_BAD_INPUT = 1, 2
 
 
@@ -147,8 +148,9 @@ def _shown(path: Path) -> str:
     return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
 
 
-#: The builds of the units (README, "Two builds"): the native C FMUs, the default when they are
-#: built, and the pythonfmu FMUs, the reference (plain-Python equations).
+#: The builds of the units (docs/DECISIONS.md, "The native FMUs are the default build"): the
+#: native C FMUs, the default when they are built, and the pythonfmu FMUs, the reference
+#: (plain-Python equations).
 BUILDS = ("native", "pythonfmu")
 #: Generation tools of each build's FMUs (the modelDescription's generationTool starts with it;
 #: older native FMUs say "nibble native_build").

@@ -1,7 +1,7 @@
 """The ``nibble`` command: build the FMUs, run cases, studies, sweeps, reports and benchmarks.
 
-One error convention for every sub-command (README, "Safety and failure behaviour"): a bad
-option, parameter, input file or output path is reported with what is wrong and its limit and
+One error convention for every sub-command (docs/USER_GUIDE.md, "Safety and failure behaviour"): a
+bad option, parameter, input file or output path is reported with what is wrong and its limit and
 exits with status 2; a run that failed or diverged, or results that could not be written (a full
 disk), exit with 1; Ctrl-C and SIGTERM exit with 130 and 143 after a clean stop.
 """

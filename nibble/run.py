@@ -3,9 +3,9 @@
 User units on the command line (mph, grams), SI everywhere else. Parameters are given as
 ``--set component.variable=value`` over the SSP's own parameter set.
 
-What a user can rely on (README, "Safety and failure behaviour"): every argument and the output
-path are checked, and the output locked (``nibble.outputs``), before anything is changed: a
-refused run changes no file, a second run on a held ``--out`` is refused at once. Earlier outputs
+What a user can rely on (docs/USER_GUIDE.md, "Safety and failure behaviour"): every argument and
+the output path are checked, and the output locked (``nibble.outputs``), before anything is
+changed: a refused run changes no file, a second run on a held ``--out`` is refused at once. Earlier outputs
 at that path are removed when the run starts stepping; rows are streamed to the file (memory
 does not grow with the simulated duration) and the summary is computed from the rows as they
 were recorded (``nibble.recorded``); the run ends ``complete``, ``inaccurate`` (why, with the
