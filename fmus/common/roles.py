@@ -8,9 +8,9 @@ rack motion) are declared once and used by both sides, so their names, units and
 cannot drift apart. Frame: ISO 8855 (X forward, Y left = outboard for the front-left corner,
 Z up); displacements from the static equilibrium of the design configuration.
 
-*Optional* signals were added to the contract after units were written against it (DESIGN
-sec. 9): a unit without them still connects (the receiving input keeps its start value) and
-``nibble check`` reports them as missing, not as an error.
+*Optional* signals were added to the contract after units were written against it: a unit
+without them still connects (the receiving input keeps its start value) and ``nibble check``
+reports them as missing, not as an error.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ HUB_KINEMATICS = tables.signals(CONTRACT, "Hub kinematics")
 HUB_FORCES = tables.signals(CONTRACT, "Hub forces")
 RACK_MOTION = tables.signals(CONTRACT, "Rack motion")
 (RACK_FORCE,) = tables.signals(CONTRACT, "Rack force")
-#: Round-2 signals (DESIGN sec. 9), optional: the road's moment on the tire about the contact
+#: Optional signals (docs/CONTRACT.md): the road's moment on the tire about the contact
 #: normal, and the lateral velocity of the contact point that the tire's transient slip needs.
 CONTACT_MOMENT, CONTACT_VELOCITY = tables.signals(CONTRACT, "Contact")
 

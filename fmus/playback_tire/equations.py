@@ -5,7 +5,7 @@ it can drop this unit into the front corner in place of ``Tire`` (same contract,
 it replays the measured first- and second-order hub-force harmonics at the wheel order, which it
 tracks from its own ``wheel_angle`` state (the integral of ``speed / R``). It has no tire modes.
 
-Force of the wheel on the spindle (signs and angles as the ``Tire`` unit, DESIGN sec. 2):
+Force of the wheel on the spindle (signs and angles as the ``Tire`` unit, docs/CONTRACT.md):
 
     Fx_hub = s(v) [Fx1 cos(th + Fx1_phase) + Fx2 cos(2 th + Fx2_phase)] + Fx_mass
              - moving_mass_x ax_hub

@@ -39,7 +39,7 @@ gives the left corner's rack-held damping ratio is 4.68 / 9.85 / 11.85 N.m.s/rad
 
 The steering unit has no speed input (the contract's speed goes to the tire only), so the right
 tire's transient terms are evaluated at the parameter ``opposite_speed``; a host running another
-speed should set it too (PHYSICS_NOTES.md).
+speed should set it too (docs/DECISIONS.md, "Four hypotheses for the low tie-rod force").
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ lightly damped 738 Hz bushing mode, and leaves the 1-20 Hz picture unchanged, so
 Klca effect: it is the wheel assembly's It = 1.2 kg.m2 on the tie rod; App. C's listing omits
 the wheel assembly, which puts that mode at 53 Hz (results/suspension/summary.md).
 
-Defaults are the F-150 case (DESIGN sec. 9, nibble/parameter_sets.py ``F150``): the App. C
+Defaults are the F-150 case (nibble/parameter_sets.py ``F150``; docs/DECISIONS.md): the App. C
 switches off (wheel assembly on the knuckle, Fy at the contact point, damper on its axis) and the
 calibrated toe-path stiffness ``Ktr = 1.54 MN/m``; the thesis set turns the switches on and uses
 Table 4.2's 650 kN/m.

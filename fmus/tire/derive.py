@@ -19,7 +19,7 @@ Kinematics (Model 2 with hub translation, eq. 6.1-6.3, in the vehicle frame movi
 * tread-ring centre at ``(x_H + u_x, z_H + u_z)``;
 * no longitudinal slip: the ring's contact point keeps the road's velocity ``-speed``, so
   ``d/dt (x_H + u_x) - R d(phi_T)/dt = 0``, i.e. ``u_x = R phi_T - x_H``. With a fixed hub this
-  is the thesis's and DESIGN's ``u_x = R phi_T``. The thesis kept ``u_x = R phi_T`` also with a
+  is the thesis's ``u_x = R phi_T``. The thesis kept ``u_x = R phi_T`` also with a
   moving hub, which lets the ring slide on the road by ``x_H``; here the hub's fore-aft motion
   deflects the tangential sidewall instead -- the mechanism the thesis itself names for Fig. 6.9
   ("the ability of the hub to translate fore and aft and decrease the deflection in the sidewall").

@@ -6,7 +6,7 @@ tangential, radial and torsional directions; contact-patch spring and damper; no
 slip. The equations of motion are derived symbolically in ``derive.py`` from the thesis's
 energies and generated into ``generated.py``; this module only wraps them.
 
-Sign conventions (DESIGN sec. 2, ISO 8855: X forward, Z up, Y left/outboard):
+Sign conventions (docs/CONTRACT.md, ISO 8855: X forward, Z up, Y left/outboard):
 
 * ``Fx_hub``, ``Fz_hub`` are the force of the wheel ON the spindle at the wheel centre. At rest
   the wheel pushes the spindle up with the static wheel load: ``Fz_hub = +Fz_static`` (it is the
@@ -66,7 +66,7 @@ Left out (small; documented): the spin-acceleration torque of a run-up (the mean
 steady Fx per m/s2 of vehicle acceleration, not at the wheel order), gravity on the imbalance
 masses (m g = 0.3 N against m R Omega0^2 = 77 N), and the vehicle's longitudinal acceleration.
 
-Defaults are the F-150 case (DESIGN sec. 9, nibble/parameter_sets.py ``F150``), so that a host
+Defaults are the F-150 case (nibble/parameter_sets.py ``F150``; docs/DECISIONS.md), so that a host
 that applies no parameter set gets it: 28 g on the rim (``counterbalance_mass``) at 75 mph (the
 ``speed`` input's start value), the calibrated ``C_alpha = 60 kN/rad``, transient slip and the
 contact moment on. The thesis set puts the 28 g on the tread ring and uses Table 3.1's ks.
@@ -316,7 +316,8 @@ class TireModel(UnitModel):
         it extrapolates nothing: a light spindle on the stiff, heavily damped sidewall (the thesis
         set's 21.8 kg) makes the forward path's damper force a step late, unstable for
         cvx dt / m > 1 (dt > 3.3 ms there), and the backward path keeps such a corner stable at the
-        thesis's 4 ms step (PHYSICS_NOTES.md, section 2.5)."""
+        thesis's 4 ms step (docs/DECISIONS.md, "The thesis set reads the tire's hub inputs at the end
+        of the step")."""
         self.check_inputs(u)
         x_H, z_H, vx_H, vz_H, ax_H, az_H, omega0, toe, toe_rate, vy_c = self._hub(u)
         shift = dt if self.p.hub_inputs_at_step_end else 0.0  # where s = 0 of the path lies

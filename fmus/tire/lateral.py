@@ -36,7 +36,7 @@ def lateral_equations(g) -> tuple[list[sp.Expr], dict[str, sp.Expr]]:
       ``C_alpha / sigma_alpha``): ``d(alpha')/dt = (V toe - vy_contact - V alpha') / sigma_alpha``.
       ``lag_alpha`` = 0 (``inv_sigma_alpha`` = 0) uses the kinematic slip without lag
       (``vy_contact / V`` then with ``V >= 1 m/s``).
-    * ``Fy = C_alpha alpha'``: a wheel steered left is pushed left (DESIGN sec. 2).
+    * ``Fy = C_alpha alpha'``: a wheel steered left is pushed left (docs/CONTRACT.md).
     * Aligning moment ``-t_p Fy`` (pneumatic trail ``t_p``; ch. 3, brush model: the lateral
       force acts behind the contact centre and turns the wheel back), with the same lagged slip
       ``alpha'`` as the force (the practical-slip form of the MF transient model, ch. 7).

@@ -1,6 +1,6 @@
 """``nibble bench --convergence``: the report's step-convergence table, timed on both builds.
 
-Target (issue 14): with native units the table is re-run down to 0.125 ms in less wall time than
+Target: with native units the table is re-run down to 0.125 ms in less wall time than
 the pythonfmu table to 0.5 ms. Both tables run the schemes of the report (`nibble.studies.cases.
 SCHEMES`) on the f150 set, 28 g at 75 mph, 4 s per run, the pythonfmu one at 4, 2, 1 and 0.5 ms
 and the native one at those and 0.25 and 0.125 ms, one run after the other in this process. The

@@ -77,7 +77,7 @@ def benchmarks_markdown(r: Mapping[str, Any], unit_rows: list[tuple[str, float]]
         + (
             "The target is met."
             if ratio <= 4
-            else "The target is missed because of that numerical work, which this issue may not change;"
+            else "The target is missed because of that numerical work, which the master cannot change;"
             " options for the unit owners: fewer Newton iterations per substep (reuse the factorised"
             " Jacobian across substeps), a larger max_substep where stability allows, numba or a"
             " generated C kernel for derivatives/Jacobian, or one FMU step covering several"

@@ -1,11 +1,11 @@
 """``nibble bench --memory``: memory does not grow with the simulated duration.
 
-Target (issue 12, class 5): a 60 s run at the default step stays within 1.5x the peak RSS of a
-2 s run. Each run is ``nibble run --duration D`` as a user starts it (the SSD's default step,
-0.5 ms: 4 000 and 120 000 steps), in a child process whose peak RSS is its own (``ru_maxrss``
-from ``os.wait4`` under a small parent, see `peak_rss`), its outputs in a temporary folder. The
-native build is measured too when it is built. Writes ``MEMORY.md`` and ``memory.json`` into the
-output folder. A benchmark, not a test: the suite asserts no memory figure of this size.
+Target (outputs belong to one run, docs/USER_GUIDE.md): a 60 s run at the default step stays within
+1.5x the peak RSS of a 2 s run. Each run is ``nibble run --duration D`` as a user starts it (the
+SSD's default step, 0.5 ms: 4 000 and 120 000 steps), in a child process whose peak RSS is its own
+(``ru_maxrss`` from ``os.wait4`` under a small parent, see `peak_rss`), its outputs in a temporary
+folder. The native build is measured too when it is built. Writes ``MEMORY.md`` and ``memory.json``
+into the output folder. A benchmark, not a test: the suite asserts no memory figure of this size.
 """
 
 from __future__ import annotations
@@ -107,8 +107,9 @@ def memory_markdown(r: dict[str, Any]) -> str:
     lines = [
         "# Memory: peak RSS against simulated duration",
         "",
-        f"Target (issue 12, class 5): a {long} run at the default step stays within"
-        f" {r['target_ratio']:g}x the peak RSS of a {short} run. Produced by `nibble bench --memory`"
+        f"Target (outputs belong to one run, docs/USER_GUIDE.md): a {long} run at the default step"
+        f" stays within {r['target_ratio']:g}x the peak RSS of a {short} run."
+        " Produced by `nibble bench --memory`"
         f" in {r['wall_s']:.0f} s on this machine ({r['cpus']} cores, {r['machine']},"
         f" Python {r['python']}, {r['date']}).",
         "",

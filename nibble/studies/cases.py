@@ -21,7 +21,7 @@ from ..nvh import SUMMARY_VARIABLES, NibbleSummary, nibble_summary
 
 RECORDED = list(SUMMARY_VARIABLES)
 
-# Thesis anchors (DESIGN sec. 7), 28 g at 65/70/75/80 mph.
+# Thesis anchors (Figs. 7.1, 7.2, 7.5), 28 g at 65/70/75/80 mph.
 THESIS_SPEEDS_MPH = (65.0, 70.0, 75.0, 80.0)
 MEASURED_SW_ACC = (300.0, 500.0, 550.0, 700.0)  # deg/s2, Fig. 7.1
 THESIS_MODEL_SW_ACC = (500.0, 1000.0, 1500.0, 1000.0)  # deg/s2, Fig. 7.2

@@ -1,4 +1,4 @@
-"""Suspension stand-alone study: design point, modes, sine sweeps, 14 Hz tie-rod forces (issue 4).
+"""Suspension stand-alone study: design point, modes, sine sweeps, 14 Hz tie-rod forces.
 
 ``run(out_dir)`` writes ``summary.md`` and figures; the same functions serve the tests.
 """
@@ -155,7 +155,7 @@ def sweep(
 
 
 def run(out_dir: pathlib.Path) -> dict:
-    """Compute the issue-4 acceptance numbers and figures; write summary.md and PNGs into out_dir."""
+    """Compute the unit's acceptance numbers and figures; write summary.md and PNGs into out_dir."""
     plt = plots.pyplot()
 
     out_dir = pathlib.Path(out_dir)
@@ -274,11 +274,11 @@ def _summary(r: dict) -> str:
     ratio_fx = a[("free", "Fx_hub")][0] / a[("locked", "Fx_hub")][0]
     ratio_fz = a[("free", "Fz_hub")][0] / a[("locked", "Fz_hub")][0]
     ratio_free = a[("free", "Fx_hub")][0] / a[("free", "Fz_hub")][0]
-    return f"""# Suspension unit (issue 4): stand-alone results
+    return f"""# Suspension unit: stand-alone results
 
 ## Design configuration (alpha_lca = 0, DX_uca = DX_lca = 0, psi = 0)
 
-| quantity | ours | thesis / DESIGN |
+| quantity | ours | thesis / hand estimate |
 |---|---|---|
 | alpha_uca | {d["alpha_uca"]:.3f} deg | ~9.28 deg |
 | camber theta | {d["theta"]:.3f} deg | ~14.76 deg |
@@ -288,7 +288,7 @@ def _summary(r: dict) -> str:
 | static tie-rod force | {r["tie_rod_static_force"]:.1f} N | a "bias"; 348.2 vs 347.8 mm: -260 N |
 | spring length at design | {r["spring_design_length_mm"]:.1f} mm | - |
 | spring free length (from equilibrium) | {r["spring_free_length_mm"]:.1f} mm | - |
-| static spring force (compression) | {r["spring_static_force"]:.0f} N | ~10.2 kN (DESIGN, no weights) |
+| static spring force (compression) | {r["spring_static_force"]:.0f} N | ~10.2 kN (by hand, no weights) |
 | bushing preloads UCA / LCA | {r["bushing_preloads"][0]:.1f} / {r["bushing_preloads"][1]:.1f} N | - |
 
 Ride height: the design configuration (alpha_lca = 0) is the static equilibrium under
@@ -334,13 +334,13 @@ the ~0.13 m steering-arm lever squared) the kingpin mode sits at {f_toe:.1f} Hz 
 damping when the rack is held. App. C's Maple code has no wheel assembly; with its spindle
 inertia alone the toe mode is at {f_bare:.1f} Hz, "much higher than the range of consideration" as
 the thesis says. The wheel and hop modes agree with the thesis (no resonance in 1-20 Hz for the
-vertical and fore-aft modes); the toe mode does not, for this inertia reason, which the issue's
+vertical and fore-aft modes); the toe mode does not, for this inertia reason, which the
 Klca decision does not affect. In the coupled model the rack is not held: the steering unit's
 compliance lowers this mode further, towards the 13.8 Hz steering-wheel mode.
 
 ## Quasi-static tie-rod force (toe free, rack held)
 
-| input | ours (Fz_static = 6.5 kN) | ours (no static load) | DESIGN cross-check |
+| input | ours (Fz_static = 6.5 kN) | ours (no static load) | hand estimate |
 |---|---|---|---|
 | +100 N Fx | {r["qs_Fx"]:.2f} N | {r["qs_Fx_noload"]:.2f} N | ~46 N |
 | +100 N Fz | {r["qs_Fz"]:.2f} N | {r["qs_Fz_noload"]:.2f} N | ~5 N |

@@ -1,4 +1,4 @@
-"""Stand-alone tire studies: the issue's acceptance numbers and Figs. 3.17-3.18 (fixed hub, 70 mph).
+"""Stand-alone tire studies: the unit's acceptance numbers and Figs. 3.17-3.18 (fixed hub, 70 mph).
 
 ``run(out_dir)`` writes ``states_70mph.png``, ``forces_70mph.png``, ``uniformity_vs_speed.png``
 and ``summary.md`` (our numbers beside the thesis's) and returns the numbers. The helpers

@@ -4,7 +4,7 @@
 system archive (scattered once, checked on the worker by its digest) and stores each record in
 the cache as it arrives, so an interrupted or killed sweep keeps every finished run and a
 re-run resumes. Workers are processes with one thread each: pythonfmu FMUs share the
-interpreter of the process that loads them (DESIGN sec. 8), so threads would serialise on the
+interpreter of the process that loads them (docs/THIRD_PARTY_TOOLS.md), so threads would serialise on the
 GIL and share FMU module state.
 """
 
@@ -172,7 +172,7 @@ def _run_on_cluster(
     received: set[str] = set()
 
     def one_round(remaining: Sequence[RunSpec]) -> None:
-        # Keys unique to this round: a study that calls again (calibration, one call per
+        # Keys unique to this retry: a study that calls again (calibration, one call per
         # iteration) must not reuse the key of data or a task the scheduler may still be forgetting.
         call = uuid.uuid4().hex[:12]
         shipped = {path: client.scatter(a, broadcast=True, hash=False) for path, a in archives.items()}

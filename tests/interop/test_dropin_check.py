@@ -138,8 +138,9 @@ def test_cli_exit_codes_through_the_installed_command(fmu_path, tmp_path):
     assert "FAIL sw_acc: missing (output Real [rad/s2])" in bad.stdout
 
 
-def _remove_round_2_signals(root: ET.Element) -> None:
-    """A round-1 tire: no Mz_contact output, no vy_contact input (ModelStructure rebuilt)."""
+def _remove_optional_contact_signals(root: ET.Element) -> None:
+    """A tire written before the optional signals: no Mz_contact output, no vy_contact input
+    (ModelStructure rebuilt)."""
     variables = root.find("ModelVariables")
     for name in ("Mz_contact", "vy_contact"):
         variables.remove(_variable(root, name))
@@ -147,8 +148,8 @@ def _remove_round_2_signals(root: ET.Element) -> None:
 
 
 def test_tire_without_the_optional_contact_signals_passes_with_a_note(capsys, fmu_path, tmp_path):
-    """DESIGN sec. 9: Mz_contact (and vy_contact) are optional; a tire without them still connects."""
-    old = _rewrite(fmu_path("Tire"), tmp_path / "RoundOneTire.fmu", _remove_round_2_signals)
+    """docs/CONTRACT.md: Mz_contact (and vy_contact) are optional; a tire without them still connects."""
+    old = _rewrite(fmu_path("Tire"), tmp_path / "OlderTire.fmu", _remove_optional_contact_signals)
     code, out = _check(capsys, old, "tire")
     assert code == 0, out
     assert "FAIL" not in out

@@ -1,7 +1,7 @@
 """Each built FMU runs stand-alone in FMPy's own command line (``fmpy simulate``), as a user of a
 third-party FMI tool would first try it: its DefaultExperiment, its start values, no inputs set.
 
-Its start values are the default F-150 case (DESIGN sec. 9): the tires carry the 28 g rim weight
+Its start values are the default F-150 case (docs/DECISIONS.md): the tires carry the 28 g rim weight
 at 75 mph, the other units sit at their static equilibrium with their inputs at their start
 values. So a tire on a fixed hub must give exactly the rim weight's reaction at the wheel order,
 ``Fz_hub = Fz_static - m RH Omega^2 cos(Omega t)``, ``Fx_hub = -m RH Omega^2 sin(Omega t)`` (the

@@ -195,8 +195,8 @@ def test_played_back_force_reaches_the_hub_and_excites_the_steering(fmu_path, tm
     t, f = result.time[window], summary.wheel_order_hz
     assert harmonic_amplitude(t, result["tire.Fz_hub"][window], f) == pytest.approx(200.0, rel=1e-3)
     # 120 N of Fx1 is ~1.5x the force of the 28 g imbalance: at least the quasi-static tie-rod force
-    # (0.46 N per N of Fx at the wheel centre, toe free, rack held: DESIGN sec. 4), and a nibble above
-    # the 400 deg/s2 threshold.
+    # (0.46 N per N of Fx at the wheel centre, toe free, rack held: docs/MODEL.md, Suspension),
+    # and a nibble above the 400 deg/s2 threshold.
     assert summary.tie_rod_force_lbf * lbf > 0.46 * 120.0
     assert summary.sw_acc_deg_s2 > 400.0
     assert harmonic_amplitude(t, result["steering.sw_angle"][window], f) > 1e-3  # rad

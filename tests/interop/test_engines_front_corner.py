@@ -11,7 +11,7 @@ Two kinds of check:
   from the inputs' start values. The two agree when the outputs at t = 0 equal those start values
   (the static equilibrium), so this check puts the 28 g on the tread ring, where it acts through
   the sidewalls and not at t = 0 (a rim weight pulls on the spindle from the first instant).
-* Stock (issue 13): the unchanged archive in libcosim's own SSP loader and in Ecos's own command
+* Stock: the unchanged archive in libcosim's own SSP loader and in Ecos's own command
   line, nothing applied by us, 4 s at 1 ms. libcosim applies the SSD's first set (F150), the ecos
   CLI the set named by ``--parameterSet``; Ecos's C API applies none, which gives the same answer
   because the FMUs' start values are the F150 set. The first-order SW acceleration and tie-rod

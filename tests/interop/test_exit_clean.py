@@ -1,4 +1,4 @@
-"""A process that loaded, stepped and freed the three FMUs exits 0 (issue 13, deliverable 3).
+"""A process that loaded, stepped and freed the three FMUs exits 0.
 
 Without the guard in ``fmus/common/slave.py`` (``guard_export_layer_exit``), pythonfmu 0.7.0's
 binary released an already freed heap block at process exit, after the script had finished, and

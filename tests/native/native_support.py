@@ -18,7 +18,7 @@ from nibble.studies.tire import SPEED_20MPH, SPEED_70MPH, hub_oscillation
 #: The units with a native build (fmus/<unit>/native/).
 NATIVE_MODELS = tuple(u.model_identifier for u in native_units())
 
-#: "within 1e-9 relative" of the issue.
+#: The native build equals the reference "within 1e-9 relative" (docs/NATIVE_FMUS.md).
 RELATIVE = 1e-9
 #: Below these magnitudes a signal is rounding noise (a suspension at rest has |x_hub| ~ 1e-17 m):
 #: a difference is judged relative to max(|signal|, floor of its unit).
@@ -125,7 +125,7 @@ def _suspension_lateral(t: float) -> dict[str, float]:
 _APPENDIX_C = ("appendix_c_kinetic_energy", "appendix_c_lateral_force", "appendix_c_damper")
 _HANDS = {"hand_inertia": 0.03, "hand_damping": 1.2, "hand_stiffness": 4.0}
 _W70 = SPEED_70MPH / _P.R
-#: The inputs of tests/<unit>/ (the unit acceptance of issues 2-4) and nibble/studies/<unit>.py.
+#: The inputs of tests/<unit>/ (the units' acceptance tests) and nibble/studies/<unit>.py.
 CASES: tuple[Case, ...] = (
     # Tire (tests/tire/test_tire_fmu_acceptance.py)
     Case("Tire", "imbalance_70mph", _speed(SPEED_70MPH), 3.0, parameters={"imbalance_mass": 0.03}),
@@ -233,7 +233,8 @@ CASES: tuple[Case, ...] = (
     _steering_case("model0_15lbf_half_step", 15.0, 13.8, 1.0, friction_model=0, step=5e-4),
     _steering_case("model1_15lbf", 15.0, 13.8, 2.0, friction_model=1),
     _steering_case("model1_30lbf_stick_slip", 30.0, 9.0, 1.0, friction_model=1, amplitude_start=False),
-    # Steering, round 2 (tests/steering/test_steering_column_element.py, test_opposite_corner.py)
+    # Steering: the column element and the opposite corner
+    # (tests/steering/test_steering_column_element.py, test_opposite_corner.py)
     _steering_case(
         "model0_column_slip_15lbf", 15.0, 13.8, 1.0, 0, parameters={"empirical_column_slip": True}
     ),

@@ -82,7 +82,8 @@ def test_the_28g_75mph_run_on_native_units_equals_the_pythonfmu_run(front_corner
 
 def test_the_thesis_set_runs_at_the_thesis_step_with_the_hub_inputs_read_at_the_step_end(front_corner):
     """250 Hz (Ch. 6) with App. C's light spindle: the unit's default (forward) hub path diverges
-    (a named divergence, PHYSICS_NOTES 2.5); the set reads the hub inputs at the step end, which
+    (a named divergence, docs/DECISIONS.md, "The thesis set reads the tire's hub inputs at the
+    end of the step"); the set reads the hub inputs at the step end, which
     keeps the run stable and its first-order amplitudes within the set's 35 % band of 0.5 ms."""
     from master.errors import DivergenceError
     from nibble.nvh import SUMMARY_VARIABLES, nibble_summary

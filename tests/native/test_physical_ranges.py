@@ -1,7 +1,7 @@
 """No absurd value comes back with fmi2OK, in both builds of every unit: an input outside its
 physical range is refused, and a step that would take a state or an output outside its range is
 refused with the state left at the step's start (fmus/common/contract.md says what the ranges
-are and why). The cases of the issue, a random-input campaign, and the legitimate studies."""
+are and why). The absurd cases once accepted, a random-input campaign, and the legitimate studies."""
 
 from __future__ import annotations
 
@@ -99,7 +99,7 @@ def _random_inputs(model: str, count: int, seed: int) -> tuple[list[str], np.nda
     return [s.name for s in inputs], centre + offset * half
 
 
-#: Vectors per unit and build: the native build takes the campaign of the issue; through
+#: Vectors per unit and build: the native build takes the whole campaign; through
 #: pythonfmu a tenth keeps the test to seconds.
 CAMPAIGN = {"native": 1000, "pythonfmu": 100}
 

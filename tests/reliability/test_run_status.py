@@ -5,7 +5,7 @@ the CSV's status line, its JSON sidecar, the summary and the sweep table all say
 The monitor (master.monitor) compares, for each power bond, the energy each of its connections
 carries as the source produced it and as the destination held it; hub and rack forces are
 bounded from the static wheel load. Cases: the default step, coarse steps that used to pass as
-complete (the issue's 0.03 s step, the thesis's 4 ms), forces outside their physical range, a run
+complete (a 0.03 s step, the thesis's 4 ms), forces outside their physical range, a run
 too short to judge, and a sweep."""
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def test_a_coarse_step_is_inaccurate_with_the_reason_and_the_figure(cli, tmp_pat
 @pytest.mark.parametrize(
     "arguments",
     [
-        ["--step", "0.03", "--duration", "0.6"],  # the issue's: 640 kN hub force, "complete"
+        ["--step", "0.03", "--duration", "0.6"],  # once 640 kN of hub force, "complete"
         ["--parameter-set", "thesis", "--step", "0.004", "--duration", "1.0"],  # the thesis's 4 ms
     ],
 )

@@ -144,8 +144,8 @@ def test_sweep_survives_a_killed_worker_without_recomputing_finished_runs(ssp, t
     assert set(counts) | {r["key"] for r in records if r["cached"]} >= {s.key for s in specs}
     # Results are the model's. The rim weight's force is m RH Omega^2: the fore-aft hub force rises
     # with speed squared (80 vs 66 mph: x1.47, asserted to 10 %); the wheel order (12.3-14.9 Hz)
-    # climbs towards the corner's toe mode (14.7-15 Hz, PHYSICS_NOTES.md section 4), so the
-    # tie-rod force and SW acceleration rise at every step of speed (asserted).
+    # climbs towards the corner's toe mode (14.7-15 Hz, docs/DECISIONS.md, "Stability of the f150
+    # corner"), so the tie-rod force and SW acceleration rise at every step of speed (asserted).
     summaries = [r["summary"] for r in records]
     for name in ("fx_hub_n", "tie_rod_force_lbf", "sw_acc_deg_s2"):
         values = [s[name] for s in summaries]

@@ -1,4 +1,4 @@
-"""Suspension unit (issue 4) acceptance on the plain model class."""
+"""Suspension unit acceptance on the plain model class."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Issue 3 acceptance through FMPy on dist/Tire.fmu (fixed hub unless stated)."""
+"""Tire unit acceptance through FMPy on dist/Tire.fmu (fixed hub unless stated)."""
 
 import math
 
