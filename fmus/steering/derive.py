@@ -38,7 +38,7 @@ PARAMETER_NAMES = (
     "Ktbar", "Ctbar", "Csc", "B", "assist_linear_windup", "assist_force_max", "assist_time_constant",
     "fr", "fsc", "friction_breakaway_ratio",
     "fn_zero_force", "fn_softening", "fn_force_min", "fn_force_max", "empirical_column_slip",
-    "amplitude_time_constant",
+    "amplitude_time_constant", "fn_force_measure", "fn_force_bias",
     "hand_inertia", "hand_damping", "hand_stiffness",  # driver.py
     "opposite_corner", "opposite_inertia", "opposite_arm", "opposite_tie_rod_direction",  # opposite_corner.py
     "opposite_Ktr", "opposite_toe_damping", "opposite_toe_ratio", "opposite_contact_lever",
@@ -53,6 +53,7 @@ CONSTANT_NAMES = (
     "m_rack", "Mh", "tau", "z_ba_rh", "z_ss_rh", "z_ba_rp", "z_ss_rp", "Kmesh2",
     "empirical", "empirical_slip", "variant", "fsc", "friction_breakaway_ratio",
     "fn_zero_force", "fn_softening", "fn_force_min", "fn_force_max", "omega_coefficient",
+    "peak_measure", "fn_force_bias",
     "opposite", "opposite_Ktr", "opposite_arm", "opposite_tie_rod_direction", "opposite_inertia",
     "opposite_toe_damping", "opposite_toe_ratio", "opposite_contact_lever", "opposite_C_alpha",
     "opposite_inv_sigma", "opposite_pneumatic_trail", "opposite_C_Mphi", "opposite_inv_sigma_phi",
@@ -73,7 +74,7 @@ OUTPUT_NAMES = (
 )
 # fmt: on
 #: The switches among PARAMETER_NAMES (FMU Integer and Boolean parameters, passed as 0/1).
-INTEGER_PARAMETERS = ("friction_model",)
+INTEGER_PARAMETERS = ("friction_model", "fn_force_measure")
 BOOLEAN_PARAMETERS = ("empirical_column_slip", "opposite_corner")
 #: The column's friction variants, in the order of the constant ``variant`` that selects one
 #: (= empirical + empirical_slip), with the values of the two switch constants in it. The
@@ -129,6 +130,7 @@ def _constants(p: dict[str, sp.Symbol]) -> dict[str, sp.Expr]:
             (1, sp.Eq(p["friction_model"], 0) & _on(p["empirical_column_slip"])), (0, True)
         ),
         "omega_coefficient": (2 * sp.pi) ** 2 * p["Isw"],  # Kmesh2 = (2 pi f_n)^2 Isw (eq. 5.7)
+        "peak_measure": sp.Piecewise((1, sp.Eq(p["fn_force_measure"], 1)), (0, True)),
         "assist_windup": p["assist_linear_windup"],
         "assist_knee_force": p["B"] * p["assist_linear_windup"],  # the force at the end of the linear range
         "assist_span": p["assist_force_max"] - p["B"] * p["assist_linear_windup"],  # what is left above it
@@ -203,8 +205,12 @@ def derive() -> dict[str, object]:
     dz_rh = elasto_plastic_rate(v_rel, z_rh, c["z_ba_rh"], c["z_ss_rh"])
     f_rh = c["Kmesh"] * z_rh
     amplitude = sp.Piecewise((sp.sqrt(2 * f_var), f_var > 0), (0, True))
-    inside = (amplitude >= c["fn_force_min"]) & (amplitude <= c["fn_force_max"])
-    clamped = sp.Min(sp.Max(amplitude, c["fn_force_min"]), c["fn_force_max"])  # eq. 5.6 in its fitted range
+    # the force eq. 5.6 reads: the first-order amplitude, or the peak of the biased force
+    peak = _on(c["peak_measure"])
+    biased = f_mean + c["fn_force_bias"]
+    measured = sp.Piecewise((amplitude + sp.Abs(biased), peak), (amplitude, True))
+    inside = (measured >= c["fn_force_min"]) & (measured <= c["fn_force_max"])
+    clamped = sp.Min(sp.Max(measured, c["fn_force_min"]), c["fn_force_max"])  # eq. 5.6 in its fitted range
     fn = c["fn_zero_force"] * sp.exp(-c["fn_softening"] * clamped)
     k_empirical = c["omega_coefficient"] * fn**2  # eq. 5.7
     # The column stiffness as symbols first: its derivative is taken (floored) by hand below, and
@@ -238,7 +244,11 @@ def derive() -> dict[str, object]:
     dk_dvar = sp.Piecewise(
         (-2 * c["fn_softening"] * k_empirical / sp.Max(amplitude, 1), empirical & inside), (0, True)
     )
-    chain = sp.Matrix([[dk_dvar if s == f_var else 0 for s in x]])
+    # ... and with respect to the mean, through the bias's peak (the sign of the biased force)
+    dk_dmean = sp.Piecewise(
+        (-2 * c["fn_softening"] * k_empirical * sp.sign(biased), empirical & inside & peak), (0, True)
+    )
+    chain = sp.Matrix([[dk_dvar if s == f_var else dk_dmean if s == f_mean else 0 for s in x]])
     jacobian = rhs_k.jacobian(sp.Matrix(x)) + rhs_k.diff(k_col) * chain
     stiffness = {k_col: k_col_value, k_slip: k_col_value}
     rhs = rhs_k.subs(stiffness)

@@ -9,33 +9,33 @@ Regenerate with ``python -m fmus.steering.derive``. Plain Python + math. ``p`` a
 # fmt: off
 from math import copysign, exp, pi, sqrt, tanh
 
-PARAMETER_NAMES = ('friction_model', 'Mr', 'Mh', 'Kh', 'Ch', 'Isw', 'Ip', 'r_p', 'Kb2', 'Cb2', 'Cd', 'Kmesh', 'Kmesh2', 'Ktbar', 'Ctbar', 'Csc', 'B', 'assist_linear_windup', 'assist_force_max', 'assist_time_constant', 'fr', 'fsc', 'friction_breakaway_ratio', 'fn_zero_force', 'fn_softening', 'fn_force_min', 'fn_force_max', 'empirical_column_slip', 'amplitude_time_constant', 'hand_inertia', 'hand_damping', 'hand_stiffness', 'opposite_corner', 'opposite_inertia', 'opposite_arm', 'opposite_tie_rod_direction', 'opposite_Ktr', 'opposite_toe_damping', 'opposite_toe_ratio', 'opposite_contact_lever', 'opposite_C_alpha', 'opposite_relaxation_length', 'opposite_pneumatic_trail', 'opposite_C_Mphi', 'opposite_turn_slip_relaxation_length', 'opposite_speed')
-CONSTANT_NAMES = ('r_p', 'inv_rp', 'Ktbar', 'Ctbar', 'Kmesh', 'Csc', 'Cd', 'Kh', 'Ch', 'B', 'assist_windup', 'assist_knee_force', 'assist_span', 'assist_lag', 'inv_tau_assist', 'Kb2_hands', 'Cb2_hands', 'Isw_hands', 'm_rack', 'Mh', 'tau', 'z_ba_rh', 'z_ss_rh', 'z_ba_rp', 'z_ss_rp', 'Kmesh2', 'empirical', 'empirical_slip', 'variant', 'fsc', 'friction_breakaway_ratio', 'fn_zero_force', 'fn_softening', 'fn_force_min', 'fn_force_max', 'omega_coefficient', 'opposite', 'opposite_Ktr', 'opposite_arm', 'opposite_tie_rod_direction', 'opposite_inertia', 'opposite_toe_damping', 'opposite_toe_ratio', 'opposite_contact_lever', 'opposite_C_alpha', 'opposite_inv_sigma', 'opposite_pneumatic_trail', 'opposite_C_Mphi', 'opposite_inv_sigma_phi', 'opposite_speed')
+PARAMETER_NAMES = ('friction_model', 'Mr', 'Mh', 'Kh', 'Ch', 'Isw', 'Ip', 'r_p', 'Kb2', 'Cb2', 'Cd', 'Kmesh', 'Kmesh2', 'Ktbar', 'Ctbar', 'Csc', 'B', 'assist_linear_windup', 'assist_force_max', 'assist_time_constant', 'fr', 'fsc', 'friction_breakaway_ratio', 'fn_zero_force', 'fn_softening', 'fn_force_min', 'fn_force_max', 'empirical_column_slip', 'amplitude_time_constant', 'fn_force_measure', 'fn_force_bias', 'hand_inertia', 'hand_damping', 'hand_stiffness', 'opposite_corner', 'opposite_inertia', 'opposite_arm', 'opposite_tie_rod_direction', 'opposite_Ktr', 'opposite_toe_damping', 'opposite_toe_ratio', 'opposite_contact_lever', 'opposite_C_alpha', 'opposite_relaxation_length', 'opposite_pneumatic_trail', 'opposite_C_Mphi', 'opposite_turn_slip_relaxation_length', 'opposite_speed')
+CONSTANT_NAMES = ('r_p', 'inv_rp', 'Ktbar', 'Ctbar', 'Kmesh', 'Csc', 'Cd', 'Kh', 'Ch', 'B', 'assist_windup', 'assist_knee_force', 'assist_span', 'assist_lag', 'inv_tau_assist', 'Kb2_hands', 'Cb2_hands', 'Isw_hands', 'm_rack', 'Mh', 'tau', 'z_ba_rh', 'z_ss_rh', 'z_ba_rp', 'z_ss_rp', 'Kmesh2', 'empirical', 'empirical_slip', 'variant', 'fsc', 'friction_breakaway_ratio', 'fn_zero_force', 'fn_softening', 'fn_force_min', 'fn_force_max', 'omega_coefficient', 'peak_measure', 'fn_force_bias', 'opposite', 'opposite_Ktr', 'opposite_arm', 'opposite_tie_rod_direction', 'opposite_inertia', 'opposite_toe_damping', 'opposite_toe_ratio', 'opposite_contact_lever', 'opposite_C_alpha', 'opposite_inv_sigma', 'opposite_pneumatic_trail', 'opposite_C_Mphi', 'opposite_inv_sigma_phi', 'opposite_speed')
 STATE_NAMES = ('y_rack', 'y_housing', 'sw_angle', 'vy_rack', 'vy_housing', 'sw_rate', 'z_rack_housing', 'z_column', 'F_rack_mean', 'F_rack_variance', 'psi_opposite', 'psi_rate_opposite', 'slip_angle_opposite', 'turn_slip_opposite', 'assist_force_lagged')
 INPUT_NAMES = ('F_rack',)
 OUTPUT_NAMES = ('ay_rack', 'sw_acc', 'pinion_angle', 'torsion_bar_windup', 'f_rack_housing', 'f_column', 'F_rack_amplitude', 'Kmesh2_active', 'F_rack_opposite', 'toe_opposite', 'assist_force', 'pinion_force')
 VARIANTS = ('stick_slip', 'empirical', 'empirical_slip')
 JACOBIAN_CONSTANT_ROWS = (0, 1, 2, 3, 3, 3, 3, 3, 3, 4, 4, 4, 4, 4, 5, 5, 5, 8, 9, 10, 11, 11, 11, 11, 11, 12, 12, 12, 13, 13, 14)
 JACOBIAN_CONSTANT_COLS = (3, 4, 5, 3, 4, 5, 6, 10, 14, 1, 3, 4, 6, 14, 0, 2, 3, 8, 9, 11, 0, 10, 11, 12, 13, 10, 11, 12, 11, 13, 14)
-JACOBIAN_ROWS = (3, 3, 4, 4, 5, 5, 5, 6, 6, 6, 7, 7, 9, 14, 14)
-JACOBIAN_COLS = (0, 2, 0, 2, 5, 7, 9, 3, 4, 6, 5, 7, 8, 0, 2)
+JACOBIAN_ROWS = (3, 3, 4, 4, 5, 5, 5, 5, 6, 6, 6, 7, 7, 9, 14, 14)
+JACOBIAN_COLS = (0, 2, 0, 2, 5, 7, 8, 9, 3, 4, 6, 5, 7, 8, 0, 2)
 
 
 def constants(p):
     """The constants of the equations (CONSTANT_NAMES)."""
-    friction_model, Mr, Mh, Kh, Ch, Isw, Ip, r_p, Kb2, Cb2, Cd, Kmesh, Kmesh2, Ktbar, Ctbar, Csc, B, assist_linear_windup, assist_force_max, assist_time_constant, fr, fsc, friction_breakaway_ratio, fn_zero_force, fn_softening, fn_force_min, fn_force_max, empirical_column_slip, amplitude_time_constant, hand_inertia, hand_damping, hand_stiffness, opposite_corner, opposite_inertia, opposite_arm, opposite_tie_rod_direction, opposite_Ktr, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, opposite_relaxation_length, opposite_pneumatic_trail, opposite_C_Mphi, opposite_turn_slip_relaxation_length, opposite_speed = p
+    friction_model, Mr, Mh, Kh, Ch, Isw, Ip, r_p, Kb2, Cb2, Cd, Kmesh, Kmesh2, Ktbar, Ctbar, Csc, B, assist_linear_windup, assist_force_max, assist_time_constant, fr, fsc, friction_breakaway_ratio, fn_zero_force, fn_softening, fn_force_min, fn_force_max, empirical_column_slip, amplitude_time_constant, fn_force_measure, fn_force_bias, hand_inertia, hand_damping, hand_stiffness, opposite_corner, opposite_inertia, opposite_arm, opposite_tie_rod_direction, opposite_Ktr, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, opposite_relaxation_length, opposite_pneumatic_trail, opposite_C_Mphi, opposite_turn_slip_relaxation_length, opposite_speed = p
     _c0 = B*assist_linear_windup
     _c1 = (assist_time_constant > 0)
     _c2 = fr/Kmesh
     _c3 = fsc/Kmesh2
     _c4 = (friction_model == 0)
     _c5 = _c4 and (empirical_column_slip == 1)
-    return [r_p, 1/r_p, Ktbar, Ctbar, Kmesh, Csc, Cd, Kh, Ch, B, assist_linear_windup, _c0, -_c0 + assist_force_max, ((1) if _c1 else (0)), ((1/assist_time_constant) if _c1 else (0)), Kb2 + hand_stiffness, Cb2 + hand_damping, Isw + hand_inertia, Ip/r_p**2 + Mr, Mh, amplitude_time_constant, _c2*friction_breakaway_ratio, _c2, _c3*friction_breakaway_ratio, _c3, Kmesh2, ((1) if _c4 else (0)), ((1) if _c5 else (0)), ((2) if _c5 else (1) if _c4 else (0)), fsc, friction_breakaway_ratio, fn_zero_force, fn_softening, fn_force_min, fn_force_max, 4*pi**2*Isw, ((1) if (opposite_corner == 1) else (0)), opposite_Ktr, opposite_arm, opposite_tie_rod_direction, opposite_inertia, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, 1/opposite_relaxation_length, opposite_pneumatic_trail, opposite_C_Mphi, 1/opposite_turn_slip_relaxation_length, opposite_speed]
+    return [r_p, 1/r_p, Ktbar, Ctbar, Kmesh, Csc, Cd, Kh, Ch, B, assist_linear_windup, _c0, -_c0 + assist_force_max, ((1) if _c1 else (0)), ((1/assist_time_constant) if _c1 else (0)), Kb2 + hand_stiffness, Cb2 + hand_damping, Isw + hand_inertia, Ip/r_p**2 + Mr, Mh, amplitude_time_constant, _c2*friction_breakaway_ratio, _c2, _c3*friction_breakaway_ratio, _c3, Kmesh2, ((1) if _c4 else (0)), ((1) if _c5 else (0)), ((2) if _c5 else (1) if _c4 else (0)), fsc, friction_breakaway_ratio, fn_zero_force, fn_softening, fn_force_min, fn_force_max, 4*pi**2*Isw, ((1) if (fn_force_measure == 1) else (0)), fn_force_bias, ((1) if (opposite_corner == 1) else (0)), opposite_Ktr, opposite_arm, opposite_tie_rod_direction, opposite_inertia, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, 1/opposite_relaxation_length, opposite_pneumatic_trail, opposite_C_Mphi, 1/opposite_turn_slip_relaxation_length, opposite_speed]
 
 
 def jacobian_constant_entries(c):
     """The Newton Jacobian's entries of the constants alone, at (JACOBIAN_CONSTANT_ROWS, _COLS)."""
-    _, inv_rp, Ktbar, Ctbar, Kmesh, _, Cd, Kh, Ch, _, _, _, _, assist_lag, inv_tau_assist, Kb2_hands, _, Isw_hands, m_rack, Mh, tau, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, opposite, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, opposite_inertia, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, opposite_inv_sigma, opposite_pneumatic_trail, opposite_C_Mphi, opposite_inv_sigma_phi, opposite_speed = c
+    _, inv_rp, Ktbar, Ctbar, Kmesh, _, Cd, Kh, Ch, _, _, _, _, assist_lag, inv_tau_assist, Kb2_hands, _, Isw_hands, m_rack, Mh, tau, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, opposite, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, opposite_inertia, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, opposite_inv_sigma, opposite_pneumatic_trail, opposite_C_Mphi, opposite_inv_sigma_phi, opposite_speed = c
     _c0 = 1/m_rack
     _c1 = Ctbar*inv_rp
     _c2 = opposite_Ktr*opposite_arm*opposite_tie_rod_direction
@@ -51,7 +51,7 @@ def jacobian_constant_entries(c):
 
 def rhs_stick_slip_constants(c):
     """The subexpressions of ``c`` alone of rhs_stick_slip: its last argument."""
-    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, _, _, _, tau, z_ba_rh, z_ss_rh, z_ba_rp, z_ss_rp, _, _, _, _, _, _, _, _, _, _, _, opposite, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
+    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, _, _, _, tau, z_ba_rh, z_ss_rh, z_ba_rp, z_ss_rp, _, _, _, _, _, _, _, _, _, _, _, _, _, opposite, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
     _c4 = (assist_lag == 1.0)
     _c5 = B/assist_span
     _c12 = (opposite == 1.0)
@@ -65,7 +65,7 @@ def rhs_stick_slip(x, u, c, constants):
     """dx/dt (STATE_NAMES order)."""
     y_rack, y_housing, sw_angle, vy_rack, vy_housing, sw_rate, z_rack_housing, z_column, F_rack_mean, F_rack_variance, psi_opposite, psi_rate_opposite, slip_angle_opposite, turn_slip_opposite, assist_force_lagged = x
     (F_rack,) = u
-    _, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, Kh, Ch, B, assist_windup, assist_knee_force, assist_span, _, inv_tau_assist, Kb2_hands, Cb2_hands, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, z_ba_rp, z_ss_rp, Kmesh2, _, _, _, _, _, _, _, _, _, _, _, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, opposite_inertia, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, opposite_inv_sigma, opposite_pneumatic_trail, opposite_C_Mphi, opposite_inv_sigma_phi, opposite_speed = c
+    _, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, Kh, Ch, B, assist_windup, assist_knee_force, assist_span, _, inv_tau_assist, Kb2_hands, Cb2_hands, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, z_ba_rp, z_ss_rp, Kmesh2, _, _, _, _, _, _, _, _, _, _, _, _, _, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, opposite_inertia, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, opposite_inv_sigma, opposite_pneumatic_trail, opposite_C_Mphi, opposite_inv_sigma_phi, opposite_speed = c
     _c4, _c5, _c12, _c18, _c23, _c25 = constants
     _c0 = Ctbar*(inv_rp*vy_rack - sw_rate)
     _c1 = inv_rp*y_rack
@@ -94,7 +94,7 @@ def rhs_stick_slip(x, u, c, constants):
 
 def jacobian_entries_stick_slip_constants(c):
     """The subexpressions of ``c`` alone of jacobian_entries_stick_slip: its last argument."""
-    _, inv_rp, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, z_ba_rp, z_ss_rp, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
+    _, inv_rp, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, z_ba_rp, z_ss_rp, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
     _c0 = 1.0/m_rack
     _c1 = (assist_lag == 1.0)
     _c4 = B/assist_span
@@ -118,7 +118,7 @@ def jacobian_entries_stick_slip(x, u, c, constants):
     """The Newton Jacobian's entries but the constant ones, at (JACOBIAN_ROWS, JACOBIAN_COLS)."""
     y_rack, _, sw_angle, vy_rack, vy_housing, sw_rate, z_rack_housing, z_column, F_rack_mean, _, _, _, _, _, _ = x
     (F_rack,) = u
-    _, inv_rp, Ktbar, Ctbar, _, Csc, _, _, _, B, assist_windup, _, _, _, inv_tau_assist, _, Cb2_hands, _, _, _, tau, z_ba_rh, _, z_ba_rp, _, Kmesh2, _, _, _, _, _, _, _, _, _, _, opposite, opposite_Ktr, _, opposite_tie_rod_direction, _, _, _, _, _, _, _, _, _, _ = c
+    _, inv_rp, Ktbar, Ctbar, _, Csc, _, _, _, B, assist_windup, _, _, _, inv_tau_assist, _, Cb2_hands, _, _, _, tau, z_ba_rh, _, z_ba_rp, _, Kmesh2, _, _, _, _, _, _, _, _, _, _, _, _, opposite, opposite_Ktr, _, opposite_tie_rod_direction, _, _, _, _, _, _, _, _, _, _ = c
     _c0, _c1, _c4, _c6, _c14, _c15, _c18, _, _c22, _c25, _c29, _c32, _c39, _, _c43, _c46 = constants
     _c2 = inv_rp*y_rack
     _c3 = _c2 - sw_angle
@@ -154,12 +154,12 @@ def jacobian_entries_stick_slip(x, u, c, constants):
     _c47 = ((0.0) if _c40 else (1.0) if _c45 else (_c41**2.0*_c46*(3.0 - 2.0*_c44)))
     _c48 = -_c38*_c39*_c47 + 1.0
     _c49 = (0.0 if z_rack_housing == 0 else copysign(1, z_rack_housing))
-    return [_c0*(-Ktbar*inv_rp**2.0 + _c11 + ((-opposite_Ktr*opposite_tie_rod_direction**2.0) if (opposite == 1.0) else (0.0))), _c0*(Ktbar*inv_rp + _c13), -_c11*_c14, -_c13*_c14, -_c15*(Cb2_hands + Csc*_c27 + Ctbar), -_c15*(Csc*((0.0) if _c16 else (-_c35*(_c17*((0.0) if _c19 or _c31 else (_c28*_c32*_c34*(3.0 - 3.0*_c30))) + _c33*((0.0) if _c19 else (1.0) if _c31 else (_c28**2.0*_c32*(3.0 - 2.0*_c30)))))) + Kmesh2), 0.0, ((1.0) if _c37 else (_c48)), ((-1.0) if _c37 else (-_c48)), ((0.0) if _c37 else (_c36*_c39*(_c38*((0.0) if _c40 or _c45 else (2.0*_c41*_c46*_c49*(3.0*_c41*_c43 - 3.0))) + _c47*_c49))), _c27, ((0.0) if _c16 else (-_c35*(_c17*((0.0) if _c19 or _c24 else (_c20*_c25*_c34*(3.0*_c20*_c22 - 3.0))) + _c26*_c33))), -2.0*(F_rack - F_rack_mean)/tau, _c10*inv_tau_assist, _c12*inv_tau_assist]
+    return [_c0*(-Ktbar*inv_rp**2.0 + _c11 + ((-opposite_Ktr*opposite_tie_rod_direction**2.0) if (opposite == 1.0) else (0.0))), _c0*(Ktbar*inv_rp + _c13), -_c11*_c14, -_c13*_c14, -_c15*(Cb2_hands + Csc*_c27 + Ctbar), -_c15*(Csc*((0.0) if _c16 else (-_c35*(_c17*((0.0) if _c19 or _c31 else (_c28*_c32*_c34*(3.0 - 3.0*_c30))) + _c33*((0.0) if _c19 else (1.0) if _c31 else (_c28**2.0*_c32*(3.0 - 2.0*_c30)))))) + Kmesh2), 0.0, 0.0, ((1.0) if _c37 else (_c48)), ((-1.0) if _c37 else (-_c48)), ((0.0) if _c37 else (_c36*_c39*(_c38*((0.0) if _c40 or _c45 else (2.0*_c41*_c46*_c49*(3.0*_c41*_c43 - 3.0))) + _c47*_c49))), _c27, ((0.0) if _c16 else (-_c35*(_c17*((0.0) if _c19 or _c24 else (_c20*_c25*_c34*(3.0*_c20*_c22 - 3.0))) + _c26*_c33))), -2.0*(F_rack - F_rack_mean)/tau, _c10*inv_tau_assist, _c12*inv_tau_assist]
 
 
 def outputs_stick_slip_constants(c):
     """The subexpressions of ``c`` alone of outputs_stick_slip: its last argument."""
-    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, _, _, _, _, _, _, _, _, _, _, z_ba_rp, z_ss_rp, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
+    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, _, _, _, _, _, _, _, _, _, _, z_ba_rp, z_ss_rp, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
     _c7 = B/assist_span
     _c11 = z_ba_rp - z_ss_rp
     return [_c7, _c11]
@@ -169,7 +169,7 @@ def outputs_stick_slip(x, u, c, constants):
     """OUTPUT_NAMES values."""
     y_rack, _, sw_angle, vy_rack, vy_housing, sw_rate, z_rack_housing, z_column, _, F_rack_variance, psi_opposite, _, _, _, assist_force_lagged = x
     (F_rack,) = u
-    r_p, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, _, _, B, assist_windup, assist_knee_force, assist_span, assist_lag, _, Kb2_hands, Cb2_hands, Isw_hands, m_rack, _, _, _, _, z_ba_rp, z_ss_rp, Kmesh2, _, _, _, _, _, _, _, _, _, _, opposite, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, _, _, opposite_toe_ratio, _, _, _, _, _, _, _ = c
+    r_p, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, _, _, B, assist_windup, assist_knee_force, assist_span, assist_lag, _, Kb2_hands, Cb2_hands, Isw_hands, m_rack, _, _, _, _, z_ba_rp, z_ss_rp, Kmesh2, _, _, _, _, _, _, _, _, _, _, _, _, opposite, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, _, _, opposite_toe_ratio, _, _, _, _, _, _, _ = c
     _c7, _c11 = constants
     _c0 = Kmesh*z_rack_housing
     _c1 = ((opposite_Ktr*opposite_tie_rod_direction*(opposite_arm*psi_opposite - opposite_tie_rod_direction*y_rack)) if (opposite == 1.0) else (0.0))
@@ -189,21 +189,21 @@ def outputs_stick_slip(x, u, c, constants):
 
 def rhs_empirical_constants(c):
     """The subexpressions of ``c`` alone of rhs_empirical: its last argument."""
-    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, _, _, _, tau, z_ba_rh, z_ss_rh, _, _, _, _, _, _, _, _, _, _, _, _, _, opposite, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
+    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, _, _, _, tau, z_ba_rh, z_ss_rh, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, opposite, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
     _c4 = (assist_lag == 1.0)
     _c5 = B/assist_span
     _c12 = (opposite == 1.0)
-    _c18 = z_ba_rh - z_ss_rh
-    _c20 = 1.0/tau
-    return [_c4, _c5, _c12, _c18, _c20]
+    _c19 = z_ba_rh - z_ss_rh
+    _c21 = 1.0/tau
+    return [_c4, _c5, _c12, _c19, _c21]
 
 
 def rhs_empirical(x, u, c, constants):
     """dx/dt (STATE_NAMES order)."""
     y_rack, y_housing, sw_angle, vy_rack, vy_housing, sw_rate, z_rack_housing, z_column, F_rack_mean, F_rack_variance, psi_opposite, psi_rate_opposite, slip_angle_opposite, turn_slip_opposite, assist_force_lagged = x
     (F_rack,) = u
-    _, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, Kh, Ch, B, assist_windup, assist_knee_force, assist_span, _, inv_tau_assist, Kb2_hands, Cb2_hands, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, _, _, _, _, _, _, _, _, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, _, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, opposite_inertia, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, opposite_inv_sigma, opposite_pneumatic_trail, opposite_C_Mphi, opposite_inv_sigma_phi, opposite_speed = c
-    _c4, _c5, _c12, _c18, _c20 = constants
+    _, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, Kh, Ch, B, assist_windup, assist_knee_force, assist_span, _, inv_tau_assist, Kb2_hands, Cb2_hands, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, _, _, _, _, _, _, _, _, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, peak_measure, fn_force_bias, _, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, opposite_inertia, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, opposite_inv_sigma, opposite_pneumatic_trail, opposite_C_Mphi, opposite_inv_sigma_phi, opposite_speed = c
+    _c4, _c5, _c12, _c19, _c21 = constants
     _c0 = Ctbar*(inv_rp*vy_rack - sw_rate)
     _c1 = inv_rp*y_rack
     _c2 = _c1 - sw_angle
@@ -217,37 +217,41 @@ def rhs_empirical(x, u, c, constants):
     _c13 = vy_housing - vy_rack
     _c14 = Cd*_c13 - Kmesh*z_rack_housing
     _c15 = ((_c6) if _c7 else (-assist_knee_force + assist_span*tanh(_c5*_c8)) if _c9 else (_c10))
-    _c16 = abs(z_rack_housing)
-    _c17 = -_c16 + z_ba_rh
-    _c19 = _c17/_c18
-    _c21 = F_rack - F_rack_mean
-    _c22 = opposite_C_alpha*slip_angle_opposite
-    return [vy_rack, vy_housing, sw_rate, (F_rack + _c14 - inv_rp*(_c0 + _c3) + ((assist_force_lagged) if _c4 else (((_c6) if _c7 else (-assist_knee_force + assist_span*tanh(_c5*_c8)) if _c9 else (_c10)))) + ((_c11*opposite_tie_rod_direction) if _c12 else (0.0)))/m_rack, -(Ch*vy_housing + Kh*y_housing + _c14 + ((assist_force_lagged) if _c4 else (_c15)))/Mh, -(Cb2_hands*sw_rate + Csc*sw_rate + Kb2_hands*sw_angle - _c0 - _c3 + fn_zero_force**2.0*omega_coefficient*z_column*exp(-2.0*fn_softening*min(fn_force_max, max(fn_force_min, ((sqrt(2.0)*sqrt(F_rack_variance)) if (F_rack_variance > 0.0) else (0.0))))))/Isw_hands, ((-_c13) if (_c13*z_rack_housing >= 0.0) else (-_c13*(-_c16*((0.0) if (_c16 <= z_ba_rh) else (1.0) if (_c19 >= 1.0) else (_c17**2.0*(3.0 - 2.0*_c19)/_c18**2.0))/z_ss_rh + 1.0))), sw_rate, _c20*_c21, -_c20*(F_rack_variance - _c21**2.0), ((psi_rate_opposite) if _c12 else (0.0)), (((-_c11*opposite_arm + _c22*opposite_contact_lever - opposite_toe_damping*psi_rate_opposite + opposite_toe_ratio*(-_c22*opposite_pneumatic_trail + opposite_C_Mphi*turn_slip_opposite))/opposite_inertia) if _c12 else (0.0)), ((-opposite_inv_sigma*(opposite_contact_lever*psi_rate_opposite - opposite_speed*opposite_toe_ratio*psi_opposite + opposite_speed*slip_angle_opposite)) if _c12 else (0.0)), ((-opposite_inv_sigma_phi*(opposite_speed*turn_slip_opposite + opposite_toe_ratio*psi_rate_opposite)) if _c12 else (0.0)), -inv_tau_assist*(-_c15 + assist_force_lagged)]
+    _c16 = ((sqrt(2.0)*sqrt(F_rack_variance)) if (F_rack_variance > 0.0) else (0.0))
+    _c17 = abs(z_rack_housing)
+    _c18 = -_c17 + z_ba_rh
+    _c20 = _c18/_c19
+    _c22 = F_rack - F_rack_mean
+    _c23 = opposite_C_alpha*slip_angle_opposite
+    return [vy_rack, vy_housing, sw_rate, (F_rack + _c14 - inv_rp*(_c0 + _c3) + ((assist_force_lagged) if _c4 else (((_c6) if _c7 else (-assist_knee_force + assist_span*tanh(_c5*_c8)) if _c9 else (_c10)))) + ((_c11*opposite_tie_rod_direction) if _c12 else (0.0)))/m_rack, -(Ch*vy_housing + Kh*y_housing + _c14 + ((assist_force_lagged) if _c4 else (_c15)))/Mh, -(Cb2_hands*sw_rate + Csc*sw_rate + Kb2_hands*sw_angle - _c0 - _c3 + fn_zero_force**2.0*omega_coefficient*z_column*exp(-2.0*fn_softening*min(fn_force_max, max(fn_force_min, ((_c16 + abs(F_rack_mean + fn_force_bias)) if (peak_measure == 1.0) else (_c16))))))/Isw_hands, ((-_c13) if (_c13*z_rack_housing >= 0.0) else (-_c13*(-_c17*((0.0) if (_c17 <= z_ba_rh) else (1.0) if (_c20 >= 1.0) else (_c18**2.0*(3.0 - 2.0*_c20)/_c19**2.0))/z_ss_rh + 1.0))), sw_rate, _c21*_c22, -_c21*(F_rack_variance - _c22**2.0), ((psi_rate_opposite) if _c12 else (0.0)), (((-_c11*opposite_arm + _c23*opposite_contact_lever - opposite_toe_damping*psi_rate_opposite + opposite_toe_ratio*(-_c23*opposite_pneumatic_trail + opposite_C_Mphi*turn_slip_opposite))/opposite_inertia) if _c12 else (0.0)), ((-opposite_inv_sigma*(opposite_contact_lever*psi_rate_opposite - opposite_speed*opposite_toe_ratio*psi_opposite + opposite_speed*slip_angle_opposite)) if _c12 else (0.0)), ((-opposite_inv_sigma_phi*(opposite_speed*turn_slip_opposite + opposite_toe_ratio*psi_rate_opposite)) if _c12 else (0.0)), -inv_tau_assist*(-_c15 + assist_force_lagged)]
 
 
 def jacobian_entries_empirical_constants(c):
     """The subexpressions of ``c`` alone of jacobian_entries_empirical: its last argument."""
-    _, inv_rp, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, _, _, _, _, _, _, _, _, _, fn_softening, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
+    _, inv_rp, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, _, _, _, _, _, _, _, _, _, fn_softening, fn_force_min, fn_force_max, _, peak_measure, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
     _c0 = 1.0/m_rack
     _c1 = (assist_lag == 1.0)
     _c4 = B/assist_span
     _c6 = B*inv_rp
     _c14 = 1.0/Mh
     _c15 = 1.0/Isw_hands
-    _c19 = 2.0*fn_softening
-    _c24 = 1.0/z_ss_rh
-    _c27 = z_ba_rh - z_ss_rh
-    _c28 = 1.0/_c27
-    _c31 = _c27**(-2.0)
-    return [_c0, _c1, _c4, _c6, _c14, _c15, _c19, _c24, _c27, _c28, _c31]
+    _c21 = (peak_measure == 1.0)
+    _c22 = 2.0*fn_softening
+    _c33 = (fn_force_max >= 0.0)
+    _c34 = (fn_force_min <= 0.0)
+    _c39 = 1.0/z_ss_rh
+    _c42 = z_ba_rh - z_ss_rh
+    _c43 = 1.0/_c42
+    _c46 = _c42**(-2.0)
+    return [_c0, _c1, _c4, _c6, _c14, _c15, _c21, _c22, _c33, _c34, _c39, _c42, _c43, _c46]
 
 
 def jacobian_entries_empirical(x, u, c, constants):
     """The Newton Jacobian's entries but the constant ones, at (JACOBIAN_ROWS, JACOBIAN_COLS)."""
     y_rack, _, sw_angle, vy_rack, vy_housing, _, z_rack_housing, z_column, F_rack_mean, F_rack_variance, _, _, _, _, _ = x
     (F_rack,) = u
-    _, inv_rp, Ktbar, Ctbar, _, Csc, _, _, _, B, assist_windup, _, _, _, inv_tau_assist, _, Cb2_hands, _, _, _, tau, z_ba_rh, _, _, _, _, _, _, _, _, _, fn_zero_force, _, fn_force_min, fn_force_max, omega_coefficient, opposite, opposite_Ktr, _, opposite_tie_rod_direction, _, _, _, _, _, _, _, _, _, _ = c
-    _c0, _c1, _c4, _c6, _c14, _c15, _c19, _c24, _, _c28, _c31 = constants
+    _, inv_rp, Ktbar, Ctbar, _, Csc, _, _, _, B, assist_windup, _, _, _, inv_tau_assist, _, Cb2_hands, _, _, _, tau, z_ba_rh, _, _, _, _, _, _, _, _, _, fn_zero_force, _, fn_force_min, fn_force_max, omega_coefficient, _, fn_force_bias, opposite, opposite_Ktr, _, opposite_tie_rod_direction, _, _, _, _, _, _, _, _, _, _ = c
+    _c0, _c1, _c4, _c6, _c14, _c15, _c21, _c22, _c33, _c34, _c39, _, _c43, _c46 = constants
     _c2 = inv_rp*y_rack
     _c3 = _c2 - sw_angle
     _c5 = tanh(_c4*(_c3 + assist_windup))**2.0 - 1.0
@@ -258,35 +262,47 @@ def jacobian_entries_empirical(x, u, c, constants):
     _c11 = ((0.0) if _c1 else (_c10))
     _c12 = ((-B*_c5) if _c7 else (-B*_c8) if _c9 else (B))
     _c13 = ((0.0) if _c1 else (_c12))
-    _c16 = sqrt(2.0)*sqrt(F_rack_variance)
-    _c17 = (F_rack_variance > 0.0)
-    _c18 = ((_c16) if _c17 else (0.0))
-    _c20 = fn_zero_force**2.0*omega_coefficient*exp(-_c19*min(fn_force_max, max(_c18, fn_force_min)))
-    _c21 = vy_housing - vy_rack
-    _c22 = (_c21*z_rack_housing >= 0.0)
-    _c23 = abs(z_rack_housing)
-    _c25 = (z_ba_rh >= _c23)
-    _c26 = -_c23 + z_ba_rh
-    _c29 = _c26*_c28
-    _c30 = (_c29 >= 1.0)
-    _c32 = ((0.0) if _c25 else (1.0) if _c30 else (_c26**2.0*_c31*(3.0 - 2.0*_c29)))
-    _c33 = -_c23*_c24*_c32 + 1.0
-    _c34 = (0.0 if z_rack_housing == 0 else copysign(1, z_rack_housing))
-    return [_c0*(-Ktbar*inv_rp**2.0 + _c11 + ((-opposite_Ktr*opposite_tie_rod_direction**2.0) if (opposite == 1.0) else (0.0))), _c0*(Ktbar*inv_rp + _c13), -_c11*_c14, -_c13*_c14, -_c15*(Cb2_hands + Csc + Ctbar), -_c15*_c20, -_c15*z_column*((-_c19*_c20/max(1.0, _c18)) if (((_c16 >= fn_force_min) and (_c16 <= fn_force_max)) if _c17 else ((fn_force_max >= 0.0) and (fn_force_min <= 0.0))) else (0.0)), ((1.0) if _c22 else (_c33)), ((-1.0) if _c22 else (-_c33)), ((0.0) if _c22 else (_c21*_c24*(_c23*((0.0) if _c25 or _c30 else (2.0*_c26*_c31*_c34*(3.0*_c26*_c28 - 3.0))) + _c32*_c34))), 1.0, 0.0, -2.0*(F_rack - F_rack_mean)/tau, _c10*inv_tau_assist, _c12*inv_tau_assist]
+    _c16 = F_rack_mean + fn_force_bias
+    _c17 = abs(_c16)
+    _c18 = sqrt(2.0)*sqrt(F_rack_variance)
+    _c19 = (F_rack_variance > 0.0)
+    _c20 = ((_c18) if _c19 else (0.0))
+    _c23 = fn_zero_force**2.0*omega_coefficient*exp(-_c22*min(fn_force_max, max(fn_force_min, ((_c17 + _c20) if _c21 else (_c20)))))
+    _c24 = _c22*_c23
+    _c25 = _c19 and _c21
+    _c26 = _c17 + _c18
+    _c27 = (fn_force_max >= _c26)
+    _c28 = (fn_force_min <= _c26)
+    _c29 = (fn_force_max >= _c17)
+    _c30 = (fn_force_min <= _c17)
+    _c31 = (fn_force_max >= _c18)
+    _c32 = (fn_force_min <= _c18)
+    _c35 = _c15*z_column
+    _c36 = vy_housing - vy_rack
+    _c37 = (_c36*z_rack_housing >= 0.0)
+    _c38 = abs(z_rack_housing)
+    _c40 = (z_ba_rh >= _c38)
+    _c41 = -_c38 + z_ba_rh
+    _c44 = _c41*_c43
+    _c45 = (_c44 >= 1.0)
+    _c47 = ((0.0) if _c40 else (1.0) if _c45 else (_c41**2.0*_c46*(3.0 - 2.0*_c44)))
+    _c48 = -_c38*_c39*_c47 + 1.0
+    _c49 = (0.0 if z_rack_housing == 0 else copysign(1, z_rack_housing))
+    return [_c0*(-Ktbar*inv_rp**2.0 + _c11 + ((-opposite_Ktr*opposite_tie_rod_direction**2.0) if (opposite == 1.0) else (0.0))), _c0*(Ktbar*inv_rp + _c13), -_c11*_c14, -_c13*_c14, -_c15*(Cb2_hands + Csc + Ctbar), -_c15*_c23, -_c35*((-_c24*(0.0 if _c16 == 0 else copysign(1, _c16))) if ((_c21 and _c27 and _c28) if _c25 else (((_c21 and _c29 and _c30) if _c21 else (((_c21 and _c31 and _c32) if _c19 else (_c21 and _c33 and _c34)))))) else (0.0)), -_c35*((-_c24/max(1.0, _c20)) if ((_c27 and _c28) if _c25 else (((_c29 and _c30) if _c21 else (((_c31 and _c32) if _c19 else (_c33 and _c34)))))) else (0.0)), ((1.0) if _c37 else (_c48)), ((-1.0) if _c37 else (-_c48)), ((0.0) if _c37 else (_c36*_c39*(_c38*((0.0) if _c40 or _c45 else (2.0*_c41*_c46*_c49*(3.0*_c41*_c43 - 3.0))) + _c47*_c49))), 1.0, 0.0, -2.0*(F_rack - F_rack_mean)/tau, _c10*inv_tau_assist, _c12*inv_tau_assist]
 
 
 def outputs_empirical_constants(c):
     """The subexpressions of ``c`` alone of outputs_empirical: its last argument."""
-    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
+    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
     _c7 = B/assist_span
     return [_c7]
 
 
 def outputs_empirical(x, u, c, constants):
     """OUTPUT_NAMES values."""
-    y_rack, _, sw_angle, vy_rack, vy_housing, sw_rate, z_rack_housing, z_column, _, F_rack_variance, psi_opposite, _, _, _, assist_force_lagged = x
+    y_rack, _, sw_angle, vy_rack, vy_housing, sw_rate, z_rack_housing, z_column, F_rack_mean, F_rack_variance, psi_opposite, _, _, _, assist_force_lagged = x
     (F_rack,) = u
-    r_p, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, _, _, B, assist_windup, assist_knee_force, assist_span, assist_lag, _, Kb2_hands, Cb2_hands, Isw_hands, m_rack, _, _, _, _, _, _, _, _, _, _, _, _, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, opposite, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, _, _, opposite_toe_ratio, _, _, _, _, _, _, _ = c
+    r_p, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, _, _, B, assist_windup, assist_knee_force, assist_span, assist_lag, _, Kb2_hands, Cb2_hands, Isw_hands, m_rack, _, _, _, _, _, _, _, _, _, _, _, _, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, peak_measure, fn_force_bias, opposite, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, _, _, opposite_toe_ratio, _, _, _, _, _, _, _ = c
     (_c7,) = constants
     _c0 = Kmesh*z_rack_housing
     _c1 = ((opposite_Ktr*opposite_tie_rod_direction*(opposite_arm*psi_opposite - opposite_tie_rod_direction*y_rack)) if (opposite == 1.0) else (0.0))
@@ -297,7 +313,7 @@ def outputs_empirical(x, u, c, constants):
     _c6 = -inv_rp*(_c2 + _c5)
     _c8 = ((assist_force_lagged) if (assist_lag == 1.0) else (((assist_knee_force - assist_span*tanh(_c7*(_c4 + assist_windup))) if (_c4 < -assist_windup) else (-assist_knee_force + assist_span*tanh(_c7*(-_c3 + assist_windup + sw_angle))) if (_c4 > assist_windup) else (-B*_c4))))
     _c9 = ((sqrt(2.0)*sqrt(F_rack_variance)) if (F_rack_variance > 0.0) else (0.0))
-    _c10 = fn_zero_force**2.0*omega_coefficient*exp(-2.0*fn_softening*min(fn_force_max, max(_c9, fn_force_min)))
+    _c10 = fn_zero_force**2.0*omega_coefficient*exp(-2.0*fn_softening*min(fn_force_max, max(fn_force_min, ((_c9 + abs(F_rack_mean + fn_force_bias)) if (peak_measure == 1.0) else (_c9)))))
     _c11 = Csc*sw_rate + _c10*z_column
     _c12 = y_rack/r_p
     return [(Cd*(vy_housing - vy_rack) + F_rack - _c0 + _c1 + _c6 + _c8)/m_rack, -(Cb2_hands*sw_rate + Kb2_hands*sw_angle + _c11 - _c2 - _c5)/Isw_hands, _c12, -_c12 + sw_angle, _c0, _c11, _c9, _c10, _c1, opposite_toe_ratio*psi_opposite, _c8, _c6]
@@ -305,35 +321,36 @@ def outputs_empirical(x, u, c, constants):
 
 def rhs_empirical_slip_constants(c):
     """The subexpressions of ``c`` alone of rhs_empirical_slip: its last argument."""
-    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, _, _, _, tau, z_ba_rh, z_ss_rh, _, _, _, _, _, _, fsc, friction_breakaway_ratio, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, opposite, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
+    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, _, _, _, tau, z_ba_rh, z_ss_rh, _, _, _, _, _, _, fsc, friction_breakaway_ratio, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, peak_measure, _, opposite, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
     _c4 = (assist_lag == 1.0)
     _c5 = B/assist_span
     _c12 = (opposite == 1.0)
-    _c19 = 2.0*fn_softening
-    _c21 = fn_zero_force**2.0
-    _c22 = _c21*omega_coefficient
-    _c27 = friction_breakaway_ratio*fsc/(_c21*omega_coefficient)
-    _c29 = _c19*min(fn_force_max, max(0.0, fn_force_min))
-    _c30 = _c27*exp(_c29)
-    _c32 = friction_breakaway_ratio - 1.0
-    _c33 = -_c32
-    _c34 = 1.0/_c33
-    _c35 = 1.0/fsc
-    _c36 = _c22*_c35
-    _c37 = _c34*_c36
-    _c47 = z_ba_rh - z_ss_rh
-    _c49 = 1.0/_c32
-    _c50 = _c36*_c49
-    _c51 = 1.0/tau
-    return [_c4, _c5, _c12, _c19, _c21, _c22, _c27, _c29, _c30, _c32, _c33, _c34, _c35, _c36, _c37, _c47, _c49, _c50, _c51]
+    _c20 = (peak_measure == 1.0)
+    _c22 = 2.0*fn_softening
+    _c24 = fn_zero_force**2.0
+    _c25 = _c24*omega_coefficient
+    _c31 = friction_breakaway_ratio*fsc/(_c24*omega_coefficient)
+    _c37 = _c22*min(fn_force_max, max(0.0, fn_force_min))
+    _c38 = _c31*exp(_c37)
+    _c40 = friction_breakaway_ratio - 1.0
+    _c41 = -_c40
+    _c42 = 1.0/_c41
+    _c43 = 1.0/fsc
+    _c44 = _c25*_c43
+    _c45 = _c42*_c44
+    _c57 = z_ba_rh - z_ss_rh
+    _c59 = 1.0/_c40
+    _c60 = _c44*_c59
+    _c61 = 1.0/tau
+    return [_c4, _c5, _c12, _c20, _c22, _c24, _c25, _c31, _c37, _c38, _c40, _c41, _c42, _c43, _c44, _c45, _c57, _c59, _c60, _c61]
 
 
 def rhs_empirical_slip(x, u, c, constants):
     """dx/dt (STATE_NAMES order)."""
     y_rack, y_housing, sw_angle, vy_rack, vy_housing, sw_rate, z_rack_housing, z_column, F_rack_mean, F_rack_variance, psi_opposite, psi_rate_opposite, slip_angle_opposite, turn_slip_opposite, assist_force_lagged = x
     (F_rack,) = u
-    _, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, Kh, Ch, B, assist_windup, assist_knee_force, assist_span, _, inv_tau_assist, Kb2_hands, Cb2_hands, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, _, _, _, _, _, _, fsc, _, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, _, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, opposite_inertia, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, opposite_inv_sigma, opposite_pneumatic_trail, opposite_C_Mphi, opposite_inv_sigma_phi, opposite_speed = c
-    _c4, _c5, _c12, _c19, _, _c22, _c27, _c29, _c30, _c32, _c33, _c34, _c35, _, _c37, _c47, _c49, _c50, _c51 = constants
+    _, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, Kh, Ch, B, assist_windup, assist_knee_force, assist_span, _, inv_tau_assist, Kb2_hands, Cb2_hands, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, _, _, _, _, _, _, fsc, _, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, _, fn_force_bias, _, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, opposite_inertia, opposite_toe_damping, opposite_toe_ratio, opposite_contact_lever, opposite_C_alpha, opposite_inv_sigma, opposite_pneumatic_trail, opposite_C_Mphi, opposite_inv_sigma_phi, opposite_speed = c
+    _c4, _c5, _c12, _c20, _c22, _, _c25, _c31, _c37, _c38, _c40, _c41, _c42, _c43, _, _c45, _c57, _c59, _c60, _c61 = constants
     _c0 = Ctbar*(inv_rp*vy_rack - sw_rate)
     _c1 = inv_rp*y_rack
     _c2 = _c1 - sw_angle
@@ -347,69 +364,81 @@ def rhs_empirical_slip(x, u, c, constants):
     _c13 = vy_housing - vy_rack
     _c14 = Cd*_c13 - Kmesh*z_rack_housing
     _c15 = ((_c6) if _c7 else (-assist_knee_force + assist_span*tanh(_c5*_c8)) if _c9 else (_c10))
-    _c16 = sqrt(2.0)*sqrt(F_rack_variance)
-    _c17 = (F_rack_variance > 0.0)
-    _c18 = min(fn_force_max, max(fn_force_min, ((_c16) if _c17 else (0.0))))
-    _c20 = _c18*_c19
-    _c23 = _c22*exp(-_c20)
-    _c24 = (sw_rate*z_column <= 0.0)
-    _c25 = abs(z_column)
-    _c26 = _c19*min(fn_force_max, max(_c16, fn_force_min))
-    _c28 = _c27*exp(_c26)
-    _c31 = (((_c25 <= _c28)) if _c17 else ((_c25 <= _c30)))
-    _c38 = (_c25 - _c28)*exp(-_c26)
-    _c39 = (_c25 - _c30)*exp(-_c29)
-    _c40 = _c25 - _c27*exp(_c20)
-    _c41 = _c23*_c35
-    _c42 = 2.0*_c40*_c41
-    _c43 = _c40**2.0*fn_zero_force**4.0*omega_coefficient**2.0*exp(-4.0*_c18*fn_softening)/fsc**2.0
-    _c44 = _c25*_c41
-    _c45 = abs(z_rack_housing)
-    _c46 = -_c45 + z_ba_rh
-    _c48 = _c46/_c47
-    _c52 = F_rack - F_rack_mean
-    _c53 = opposite_C_alpha*slip_angle_opposite
-    return [vy_rack, vy_housing, sw_rate, (F_rack + _c14 - inv_rp*(_c0 + _c3) + ((assist_force_lagged) if _c4 else (((_c6) if _c7 else (-assist_knee_force + assist_span*tanh(_c5*_c8)) if _c9 else (_c10)))) + ((_c11*opposite_tie_rod_direction) if _c12 else (0.0)))/m_rack, -(Ch*vy_housing + Kh*y_housing + _c14 + ((assist_force_lagged) if _c4 else (_c15)))/Mh, -(Cb2_hands*sw_rate + Csc*((sw_rate) if _c24 else (-sw_rate*(_c44*((0.0) if _c31 else (1.0) if (((_c37*_c38 >= 1.0)) if _c17 else ((_c37*_c39 >= 1.0))) else (_c43*(-_c34*_c42 + 3.0)/_c33**2.0)) - 1.0))) + Kb2_hands*sw_angle - _c0 + _c23*z_column - _c3)/Isw_hands, ((-_c13) if (_c13*z_rack_housing >= 0.0) else (-_c13*(-_c45*((0.0) if (_c45 <= z_ba_rh) else (1.0) if (_c48 >= 1.0) else (_c46**2.0*(3.0 - 2.0*_c48)/_c47**2.0))/z_ss_rh + 1.0))), ((sw_rate) if _c24 else (-sw_rate*(_c44*((0.0) if _c31 else (1.0) if (((_c38*_c50 <= -1.0)) if _c17 else ((_c39*_c50 <= -1.0))) else (_c43*(_c42*_c49 + 3.0)/_c32**2.0)) - 1.0))), _c51*_c52, -_c51*(F_rack_variance - _c52**2.0), ((psi_rate_opposite) if _c12 else (0.0)), (((-_c11*opposite_arm + _c53*opposite_contact_lever - opposite_toe_damping*psi_rate_opposite + opposite_toe_ratio*(-_c53*opposite_pneumatic_trail + opposite_C_Mphi*turn_slip_opposite))/opposite_inertia) if _c12 else (0.0)), ((-opposite_inv_sigma*(opposite_contact_lever*psi_rate_opposite - opposite_speed*opposite_toe_ratio*psi_opposite + opposite_speed*slip_angle_opposite)) if _c12 else (0.0)), ((-opposite_inv_sigma_phi*(opposite_speed*turn_slip_opposite + opposite_toe_ratio*psi_rate_opposite)) if _c12 else (0.0)), -inv_tau_assist*(-_c15 + assist_force_lagged)]
+    _c16 = abs(F_rack_mean + fn_force_bias)
+    _c17 = sqrt(2.0)*sqrt(F_rack_variance)
+    _c18 = (F_rack_variance > 0.0)
+    _c19 = ((_c17) if _c18 else (0.0))
+    _c21 = min(fn_force_max, max(fn_force_min, ((_c16 + _c19) if _c20 else (_c19))))
+    _c23 = _c21*_c22
+    _c26 = _c25*exp(-_c23)
+    _c27 = (sw_rate*z_column <= 0.0)
+    _c28 = _c18 and _c20
+    _c29 = abs(z_column)
+    _c30 = _c22*min(fn_force_max, max(fn_force_min, _c16 + _c17))
+    _c32 = _c31*exp(_c30)
+    _c33 = _c22*min(fn_force_max, max(_c16, fn_force_min))
+    _c34 = _c31*exp(_c33)
+    _c35 = _c22*min(fn_force_max, max(_c17, fn_force_min))
+    _c36 = _c31*exp(_c35)
+    _c39 = (((_c29 <= _c32)) if _c28 else ((((_c29 <= _c34)) if _c20 else ((((_c29 <= _c36)) if _c18 else ((_c29 <= _c38)))))))
+    _c46 = (_c29 - _c32)*exp(-_c30)
+    _c47 = (_c29 - _c34)*exp(-_c33)
+    _c48 = (_c29 - _c36)*exp(-_c35)
+    _c49 = (_c29 - _c38)*exp(-_c37)
+    _c50 = _c29 - _c31*exp(_c23)
+    _c51 = _c26*_c43
+    _c52 = 2.0*_c50*_c51
+    _c53 = _c50**2.0*fn_zero_force**4.0*omega_coefficient**2.0*exp(-4.0*_c21*fn_softening)/fsc**2.0
+    _c54 = _c29*_c51
+    _c55 = abs(z_rack_housing)
+    _c56 = -_c55 + z_ba_rh
+    _c58 = _c56/_c57
+    _c62 = F_rack - F_rack_mean
+    _c63 = opposite_C_alpha*slip_angle_opposite
+    return [vy_rack, vy_housing, sw_rate, (F_rack + _c14 - inv_rp*(_c0 + _c3) + ((assist_force_lagged) if _c4 else (((_c6) if _c7 else (-assist_knee_force + assist_span*tanh(_c5*_c8)) if _c9 else (_c10)))) + ((_c11*opposite_tie_rod_direction) if _c12 else (0.0)))/m_rack, -(Ch*vy_housing + Kh*y_housing + _c14 + ((assist_force_lagged) if _c4 else (_c15)))/Mh, -(Cb2_hands*sw_rate + Csc*((sw_rate) if _c27 else (-sw_rate*(_c54*((0.0) if _c39 else (1.0) if (((_c45*_c46 >= 1.0)) if _c28 else ((((_c45*_c47 >= 1.0)) if _c20 else ((((_c45*_c48 >= 1.0)) if _c18 else ((_c45*_c49 >= 1.0))))))) else (_c53*(-_c42*_c52 + 3.0)/_c41**2.0)) - 1.0))) + Kb2_hands*sw_angle - _c0 + _c26*z_column - _c3)/Isw_hands, ((-_c13) if (_c13*z_rack_housing >= 0.0) else (-_c13*(-_c55*((0.0) if (_c55 <= z_ba_rh) else (1.0) if (_c58 >= 1.0) else (_c56**2.0*(3.0 - 2.0*_c58)/_c57**2.0))/z_ss_rh + 1.0))), ((sw_rate) if _c27 else (-sw_rate*(_c54*((0.0) if _c39 else (1.0) if (((_c46*_c60 <= -1.0)) if _c28 else ((((_c47*_c60 <= -1.0)) if _c20 else ((((_c48*_c60 <= -1.0)) if _c18 else ((_c49*_c60 <= -1.0))))))) else (_c53*(_c52*_c59 + 3.0)/_c40**2.0)) - 1.0))), _c61*_c62, -_c61*(F_rack_variance - _c62**2.0), ((psi_rate_opposite) if _c12 else (0.0)), (((-_c11*opposite_arm + _c63*opposite_contact_lever - opposite_toe_damping*psi_rate_opposite + opposite_toe_ratio*(-_c63*opposite_pneumatic_trail + opposite_C_Mphi*turn_slip_opposite))/opposite_inertia) if _c12 else (0.0)), ((-opposite_inv_sigma*(opposite_contact_lever*psi_rate_opposite - opposite_speed*opposite_toe_ratio*psi_opposite + opposite_speed*slip_angle_opposite)) if _c12 else (0.0)), ((-opposite_inv_sigma_phi*(opposite_speed*turn_slip_opposite + opposite_toe_ratio*psi_rate_opposite)) if _c12 else (0.0)), -inv_tau_assist*(-_c15 + assist_force_lagged)]
 
 
 def jacobian_entries_empirical_slip_constants(c):
     """The subexpressions of ``c`` alone of jacobian_entries_empirical_slip: its last argument."""
-    _, inv_rp, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, _, _, _, _, _, _, fsc, friction_breakaway_ratio, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
+    _, inv_rp, _, _, _, _, _, _, _, B, _, _, assist_span, assist_lag, _, _, _, Isw_hands, m_rack, Mh, _, z_ba_rh, z_ss_rh, _, _, _, _, _, _, fsc, friction_breakaway_ratio, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, peak_measure, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
     _c0 = 1.0/m_rack
     _c1 = (assist_lag == 1.0)
     _c4 = B/assist_span
     _c6 = B*inv_rp
     _c14 = 1.0/Mh
     _c15 = 1.0/Isw_hands
-    _c20 = 2.0*fn_softening
-    _c22 = fn_zero_force**2.0
-    _c23 = friction_breakaway_ratio*fsc/(_c22*omega_coefficient)
-    _c26 = _c20*min(fn_force_max, max(0.0, fn_force_min))
-    _c27 = _c23*exp(_c26)
-    _c30 = friction_breakaway_ratio - 1.0
-    _c31 = -_c30
-    _c32 = 1.0/_c31
-    _c33 = 1.0/fsc
-    _c34 = _c22*omega_coefficient
-    _c35 = _c33*_c34
-    _c36 = _c32*_c35
-    _c41 = _c31**(-2.0)
-    _c60 = 1.0/z_ss_rh
-    _c63 = z_ba_rh - z_ss_rh
-    _c64 = 1.0/_c63
-    _c67 = _c63**(-2.0)
-    _c71 = 1.0/_c30
-    _c72 = _c35*_c71
-    _c75 = _c30**(-2.0)
-    return [_c0, _c1, _c4, _c6, _c14, _c15, _c20, _c22, _c23, _c26, _c27, _c30, _c31, _c32, _c33, _c34, _c35, _c36, _c41, _c60, _c63, _c64, _c67, _c71, _c72, _c75]
+    _c17 = (peak_measure == 1.0)
+    _c25 = 2.0*fn_softening
+    _c27 = fn_zero_force**2.0
+    _c28 = friction_breakaway_ratio*fsc/(_c27*omega_coefficient)
+    _c37 = _c25*min(fn_force_max, max(0.0, fn_force_min))
+    _c38 = _c28*exp(_c37)
+    _c41 = friction_breakaway_ratio - 1.0
+    _c42 = -_c41
+    _c43 = 1.0/_c42
+    _c44 = 1.0/fsc
+    _c45 = _c27*omega_coefficient
+    _c46 = _c44*_c45
+    _c47 = _c43*_c46
+    _c56 = _c42**(-2.0)
+    _c79 = (fn_force_max >= 0.0)
+    _c80 = (fn_force_min <= 0.0)
+    _c85 = 1.0/z_ss_rh
+    _c88 = z_ba_rh - z_ss_rh
+    _c89 = 1.0/_c88
+    _c92 = _c88**(-2.0)
+    _c96 = 1.0/_c41
+    _c97 = _c46*_c96
+    _c102 = _c41**(-2.0)
+    return [_c0, _c1, _c4, _c6, _c14, _c15, _c17, _c25, _c27, _c28, _c37, _c38, _c41, _c42, _c43, _c44, _c45, _c46, _c47, _c56, _c79, _c80, _c85, _c88, _c89, _c92, _c96, _c97, _c102]
 
 
 def jacobian_entries_empirical_slip(x, u, c, constants):
     """The Newton Jacobian's entries but the constant ones, at (JACOBIAN_ROWS, JACOBIAN_COLS)."""
     y_rack, _, sw_angle, vy_rack, vy_housing, sw_rate, z_rack_housing, z_column, F_rack_mean, F_rack_variance, _, _, _, _, _ = x
     (F_rack,) = u
-    _, inv_rp, Ktbar, Ctbar, _, Csc, _, _, _, B, assist_windup, _, _, _, inv_tau_assist, _, Cb2_hands, _, _, _, tau, z_ba_rh, _, _, _, _, _, _, _, fsc, _, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, opposite, opposite_Ktr, _, opposite_tie_rod_direction, _, _, _, _, _, _, _, _, _, _ = c
-    _c0, _c1, _c4, _c6, _c14, _c15, _c20, _, _c23, _c26, _c27, _, _, _c32, _c33, _c34, _, _c36, _c41, _c60, _, _c64, _c67, _c71, _c72, _c75 = constants
+    _, inv_rp, Ktbar, Ctbar, _, Csc, _, _, _, B, assist_windup, _, _, _, inv_tau_assist, _, Cb2_hands, _, _, _, tau, z_ba_rh, _, _, _, _, _, _, _, fsc, _, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, _, fn_force_bias, opposite, opposite_Ktr, _, opposite_tie_rod_direction, _, _, _, _, _, _, _, _, _, _ = c
+    _c0, _c1, _c4, _c6, _c14, _c15, _c17, _c25, _, _c28, _c37, _c38, _, _, _c43, _c44, _c45, _, _c47, _c56, _c79, _c80, _c85, _, _c89, _c92, _c96, _c97, _c102 = constants
     _c2 = inv_rp*y_rack
     _c3 = _c2 - sw_angle
     _c5 = tanh(_c4*(_c3 + assist_windup))**2.0 - 1.0
@@ -421,77 +450,102 @@ def jacobian_entries_empirical_slip(x, u, c, constants):
     _c12 = ((-B*_c5) if _c7 else (-B*_c8) if _c9 else (B))
     _c13 = ((0.0) if _c1 else (_c12))
     _c16 = (sw_rate*z_column <= 0.0)
-    _c17 = (F_rack_variance > 0.0)
-    _c18 = abs(z_column)
-    _c19 = sqrt(2.0)*sqrt(F_rack_variance)
-    _c21 = _c20*min(fn_force_max, max(_c19, fn_force_min))
-    _c24 = _c23*exp(_c21)
-    _c25 = (_c18 <= _c24)
-    _c28 = (_c18 <= _c27)
-    _c29 = ((_c25) if _c17 else (_c28))
-    _c37 = (_c18 - _c24)*exp(-_c21)
-    _c38 = (_c36*_c37 >= 1.0)
-    _c39 = (_c18 - _c27)*exp(-_c26)
-    _c40 = (_c36*_c39 >= 1.0)
-    _c42 = ((_c19) if _c17 else (0.0))
-    _c43 = min(fn_force_max, max(_c42, fn_force_min))
-    _c44 = _c20*_c43
-    _c45 = _c18 - _c23*exp(_c44)
-    _c46 = _c34*exp(-_c44)
-    _c47 = _c33*_c46
-    _c48 = _c45*_c47
-    _c49 = _c32*_c48
-    _c50 = fn_zero_force**4.0*omega_coefficient**2.0*exp(-4.0*_c43*fn_softening)/fsc**2.0
-    _c51 = _c45**2.0*_c50
-    _c52 = ((0.0) if _c29 else (1.0) if ((_c38) if _c17 else (_c40)) else (_c41*_c51*(3.0 - 2.0*_c49)))
-    _c53 = _c18*_c47
-    _c54 = (0.0 if z_column == 0 else copysign(1, z_column))
-    _c55 = 2.0*_c45*_c50*_c54
-    _c56 = _c47*sw_rate
-    _c57 = vy_housing - vy_rack
-    _c58 = (_c57*z_rack_housing >= 0.0)
-    _c59 = abs(z_rack_housing)
-    _c61 = (z_ba_rh >= _c59)
-    _c62 = -_c59 + z_ba_rh
-    _c65 = _c62*_c64
-    _c66 = (_c65 >= 1.0)
-    _c68 = ((0.0) if _c61 else (1.0) if _c66 else (_c62**2.0*_c67*(3.0 - 2.0*_c65)))
-    _c69 = -_c59*_c60*_c68 + 1.0
-    _c70 = (0.0 if z_rack_housing == 0 else copysign(1, z_rack_housing))
-    _c73 = (_c37*_c72 <= -1.0)
-    _c74 = (_c39*_c72 <= -1.0)
-    _c76 = _c48*_c71
-    _c77 = ((0.0) if _c29 else (1.0) if ((_c73) if _c17 else (_c74)) else (_c51*_c75*(2.0*_c76 + 3.0)))
-    return [_c0*(-Ktbar*inv_rp**2.0 + _c11 + ((-opposite_Ktr*opposite_tie_rod_direction**2.0) if (opposite == 1.0) else (0.0))), _c0*(Ktbar*inv_rp + _c13), -_c11*_c14, -_c13*_c14, -_c15*(Cb2_hands + Csc*((1.0) if _c16 else (-_c52*_c53 + 1.0)) + Ctbar), -_c15*(Csc*((0.0) if _c16 else (-_c56*(_c18*((0.0) if ((_c25 or _c38) if _c17 else (_c28 or _c40)) else (_c41*_c55*(3.0 - 3.0*_c49))) + _c52*_c54))) + _c46), -_c15*z_column*((-_c20*_c46/max(1.0, _c42)) if (((_c19 >= fn_force_min) and (_c19 <= fn_force_max)) if _c17 else ((fn_force_max >= 0.0) and (fn_force_min <= 0.0))) else (0.0)), ((1.0) if _c58 else (_c69)), ((-1.0) if _c58 else (-_c69)), ((0.0) if _c58 else (_c57*_c60*(_c59*((0.0) if _c61 or _c66 else (2.0*_c62*_c67*_c70*(3.0*_c62*_c64 - 3.0))) + _c68*_c70))), ((1.0) if _c16 else (-_c53*_c77 + 1.0)), ((0.0) if _c16 else (-_c56*(_c18*((0.0) if ((_c25 or _c73) if _c17 else (_c28 or _c74)) else (_c55*_c75*(3.0*_c76 + 3.0))) + _c54*_c77))), -2.0*(F_rack - F_rack_mean)/tau, _c10*inv_tau_assist, _c12*inv_tau_assist]
+    _c18 = (F_rack_variance > 0.0)
+    _c19 = _c17 and _c18
+    _c20 = abs(z_column)
+    _c21 = F_rack_mean + fn_force_bias
+    _c22 = abs(_c21)
+    _c23 = sqrt(2.0)*sqrt(F_rack_variance)
+    _c24 = _c22 + _c23
+    _c26 = _c25*min(fn_force_max, max(_c24, fn_force_min))
+    _c29 = _c28*exp(_c26)
+    _c30 = (_c20 <= _c29)
+    _c31 = _c25*min(fn_force_max, max(_c22, fn_force_min))
+    _c32 = _c28*exp(_c31)
+    _c33 = (_c20 <= _c32)
+    _c34 = _c25*min(fn_force_max, max(_c23, fn_force_min))
+    _c35 = _c28*exp(_c34)
+    _c36 = (_c20 <= _c35)
+    _c39 = (_c20 <= _c38)
+    _c40 = ((_c30) if _c19 else (((_c33) if _c17 else (((_c36) if _c18 else (_c39))))))
+    _c48 = (_c20 - _c29)*exp(-_c26)
+    _c49 = (_c47*_c48 >= 1.0)
+    _c50 = (_c20 - _c32)*exp(-_c31)
+    _c51 = (_c47*_c50 >= 1.0)
+    _c52 = (_c20 - _c35)*exp(-_c34)
+    _c53 = (_c47*_c52 >= 1.0)
+    _c54 = (_c20 - _c38)*exp(-_c37)
+    _c55 = (_c47*_c54 >= 1.0)
+    _c57 = ((_c23) if _c18 else (0.0))
+    _c58 = min(fn_force_max, max(fn_force_min, ((_c22 + _c57) if _c17 else (_c57))))
+    _c59 = _c25*_c58
+    _c60 = _c20 - _c28*exp(_c59)
+    _c61 = _c45*exp(-_c59)
+    _c62 = _c44*_c61
+    _c63 = _c60*_c62
+    _c64 = _c43*_c63
+    _c65 = fn_zero_force**4.0*omega_coefficient**2.0*exp(-4.0*_c58*fn_softening)/fsc**2.0
+    _c66 = _c60**2.0*_c65
+    _c67 = ((0.0) if _c40 else (1.0) if ((_c49) if _c19 else (((_c51) if _c17 else (((_c53) if _c18 else (_c55)))))) else (_c56*_c66*(3.0 - 2.0*_c64)))
+    _c68 = _c20*_c62
+    _c69 = (0.0 if z_column == 0 else copysign(1, z_column))
+    _c70 = 2.0*_c60*_c65*_c69
+    _c71 = _c62*sw_rate
+    _c72 = _c25*_c61
+    _c73 = (fn_force_max >= _c24)
+    _c74 = (fn_force_min <= _c24)
+    _c75 = (fn_force_max >= _c22)
+    _c76 = (fn_force_min <= _c22)
+    _c77 = (fn_force_max >= _c23)
+    _c78 = (fn_force_min <= _c23)
+    _c81 = _c15*z_column
+    _c82 = vy_housing - vy_rack
+    _c83 = (_c82*z_rack_housing >= 0.0)
+    _c84 = abs(z_rack_housing)
+    _c86 = (z_ba_rh >= _c84)
+    _c87 = -_c84 + z_ba_rh
+    _c90 = _c87*_c89
+    _c91 = (_c90 >= 1.0)
+    _c93 = ((0.0) if _c86 else (1.0) if _c91 else (_c87**2.0*_c92*(3.0 - 2.0*_c90)))
+    _c94 = -_c84*_c85*_c93 + 1.0
+    _c95 = (0.0 if z_rack_housing == 0 else copysign(1, z_rack_housing))
+    _c98 = (_c48*_c97 <= -1.0)
+    _c99 = (_c50*_c97 <= -1.0)
+    _c100 = (_c52*_c97 <= -1.0)
+    _c101 = (_c54*_c97 <= -1.0)
+    _c103 = _c63*_c96
+    _c104 = ((0.0) if _c40 else (1.0) if ((_c98) if _c19 else (((_c99) if _c17 else (((_c100) if _c18 else (_c101)))))) else (_c102*_c66*(2.0*_c103 + 3.0)))
+    return [_c0*(-Ktbar*inv_rp**2.0 + _c11 + ((-opposite_Ktr*opposite_tie_rod_direction**2.0) if (opposite == 1.0) else (0.0))), _c0*(Ktbar*inv_rp + _c13), -_c11*_c14, -_c13*_c14, -_c15*(Cb2_hands + Csc*((1.0) if _c16 else (-_c67*_c68 + 1.0)) + Ctbar), -_c15*(Csc*((0.0) if _c16 else (-_c71*(_c20*((0.0) if ((_c30 or _c49) if _c19 else (((_c33 or _c51) if _c17 else (((_c36 or _c53) if _c18 else (_c39 or _c55)))))) else (_c56*_c70*(3.0 - 3.0*_c64))) + _c67*_c69))) + _c61), -_c81*((-_c72*(0.0 if _c21 == 0 else copysign(1, _c21))) if ((_c17 and _c73 and _c74) if _c19 else (((_c17 and _c75 and _c76) if _c17 else (((_c17 and _c77 and _c78) if _c18 else (_c17 and _c79 and _c80)))))) else (0.0)), -_c81*((-_c72/max(1.0, _c57)) if ((_c73 and _c74) if _c19 else (((_c75 and _c76) if _c17 else (((_c77 and _c78) if _c18 else (_c79 and _c80)))))) else (0.0)), ((1.0) if _c83 else (_c94)), ((-1.0) if _c83 else (-_c94)), ((0.0) if _c83 else (_c82*_c85*(_c84*((0.0) if _c86 or _c91 else (2.0*_c87*_c92*_c95*(3.0*_c87*_c89 - 3.0))) + _c93*_c95))), ((1.0) if _c16 else (-_c104*_c68 + 1.0)), ((0.0) if _c16 else (-_c71*(_c104*_c69 + _c20*((0.0) if ((_c30 or _c98) if _c19 else (((_c33 or _c99) if _c17 else (((_c100 or _c36) if _c18 else (_c101 or _c39)))))) else (_c102*_c70*(3.0*_c103 + 3.0)))))), -2.0*(F_rack - F_rack_mean)/tau, _c10*inv_tau_assist, _c12*inv_tau_assist]
 
 
 def outputs_empirical_slip_constants(c):
     """The subexpressions of ``c`` alone of outputs_empirical_slip: its last argument."""
-    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, fsc, friction_breakaway_ratio, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
+    _, _, _, _, _, _, _, _, _, B, _, _, assist_span, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, fsc, friction_breakaway_ratio, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, peak_measure, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _ = c
     _c7 = B/assist_span
-    _c13 = 2.0*fn_softening
-    _c15 = fn_zero_force**2.0
-    _c16 = _c15*omega_coefficient
-    _c22 = friction_breakaway_ratio*fsc/(_c15*omega_coefficient)
-    _c24 = _c13*min(fn_force_max, max(0.0, fn_force_min))
-    _c25 = _c22*exp(_c24)
-    _c27 = friction_breakaway_ratio - 1.0
-    _c28 = -_c27
-    _c29 = 1.0/_c28
-    _c30 = 1.0/fsc
-    _c31 = _c16*_c30
-    _c32 = _c29*_c31
-    _c41 = 1.0/_c27
-    _c42 = _c31*_c41
-    return [_c7, _c13, _c15, _c16, _c22, _c24, _c25, _c27, _c28, _c29, _c30, _c31, _c32, _c41, _c42]
+    _c13 = (peak_measure == 1.0)
+    _c15 = 2.0*fn_softening
+    _c17 = fn_zero_force**2.0
+    _c18 = _c17*omega_coefficient
+    _c25 = friction_breakaway_ratio*fsc/(_c17*omega_coefficient)
+    _c31 = _c15*min(fn_force_max, max(0.0, fn_force_min))
+    _c32 = _c25*exp(_c31)
+    _c34 = friction_breakaway_ratio - 1.0
+    _c35 = -_c34
+    _c36 = 1.0/_c35
+    _c37 = 1.0/fsc
+    _c38 = _c18*_c37
+    _c39 = _c36*_c38
+    _c50 = 1.0/_c34
+    _c51 = _c38*_c50
+    return [_c7, _c13, _c15, _c17, _c18, _c25, _c31, _c32, _c34, _c35, _c36, _c37, _c38, _c39, _c50, _c51]
 
 
 def outputs_empirical_slip(x, u, c, constants):
     """OUTPUT_NAMES values."""
-    y_rack, _, sw_angle, vy_rack, vy_housing, sw_rate, z_rack_housing, z_column, _, F_rack_variance, psi_opposite, _, _, _, assist_force_lagged = x
+    y_rack, _, sw_angle, vy_rack, vy_housing, sw_rate, z_rack_housing, z_column, F_rack_mean, F_rack_variance, psi_opposite, _, _, _, assist_force_lagged = x
     (F_rack,) = u
-    r_p, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, _, _, B, assist_windup, assist_knee_force, assist_span, assist_lag, _, Kb2_hands, Cb2_hands, Isw_hands, m_rack, _, _, _, _, _, _, _, _, _, _, fsc, _, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, opposite, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, _, _, opposite_toe_ratio, _, _, _, _, _, _, _ = c
-    _c7, _c13, _, _c16, _c22, _c24, _c25, _c27, _c28, _c29, _c30, _, _c32, _c41, _c42 = constants
+    r_p, inv_rp, Ktbar, Ctbar, Kmesh, Csc, Cd, _, _, B, assist_windup, assist_knee_force, assist_span, assist_lag, _, Kb2_hands, Cb2_hands, Isw_hands, m_rack, _, _, _, _, _, _, _, _, _, _, fsc, _, fn_zero_force, fn_softening, fn_force_min, fn_force_max, omega_coefficient, _, fn_force_bias, opposite, opposite_Ktr, opposite_arm, opposite_tie_rod_direction, _, _, opposite_toe_ratio, _, _, _, _, _, _, _ = c
+    _c7, _c13, _c15, _, _c18, _c25, _c31, _c32, _c34, _c35, _c36, _c37, _, _c39, _c50, _c51 = constants
     _c0 = Kmesh*z_rack_housing
     _c1 = ((opposite_Ktr*opposite_tie_rod_direction*(opposite_arm*psi_opposite - opposite_tie_rod_direction*y_rack)) if (opposite == 1.0) else (0.0))
     _c2 = Ctbar*(inv_rp*vy_rack - sw_rate)
@@ -500,24 +554,32 @@ def outputs_empirical_slip(x, u, c, constants):
     _c5 = Ktbar*_c4
     _c6 = -inv_rp*(_c2 + _c5)
     _c8 = ((assist_force_lagged) if (assist_lag == 1.0) else (((assist_knee_force - assist_span*tanh(_c7*(_c4 + assist_windup))) if (_c4 < -assist_windup) else (-assist_knee_force + assist_span*tanh(_c7*(-_c3 + assist_windup + sw_angle))) if (_c4 > assist_windup) else (-B*_c4))))
-    _c9 = sqrt(2.0)*sqrt(F_rack_variance)
-    _c10 = (F_rack_variance > 0.0)
-    _c11 = ((_c9) if _c10 else (0.0))
-    _c12 = min(fn_force_max, max(_c11, fn_force_min))
-    _c14 = _c12*_c13
-    _c17 = _c16*exp(-_c14)
-    _c18 = _c17*z_column
-    _c19 = (sw_rate*z_column <= 0.0)
-    _c20 = abs(z_column)
-    _c21 = _c13*min(fn_force_max, max(_c9, fn_force_min))
-    _c23 = _c22*exp(_c21)
-    _c26 = (((_c20 <= _c23)) if _c10 else ((_c20 <= _c25)))
-    _c33 = (_c20 - _c23)*exp(-_c21)
-    _c34 = (_c20 - _c25)*exp(-_c24)
-    _c35 = _c20 - _c22*exp(_c14)
-    _c36 = _c17*_c30
-    _c37 = 2.0*_c35*_c36
-    _c38 = _c35**2.0*fn_zero_force**4.0*omega_coefficient**2.0*exp(-4.0*_c12*fn_softening)/fsc**2.0
-    _c39 = _c20*_c36
-    _c40 = y_rack/r_p
-    return [(Cd*(vy_housing - vy_rack) + F_rack - _c0 + _c1 + _c6 + _c8)/m_rack, -(Cb2_hands*sw_rate + Csc*((sw_rate) if _c19 else (-sw_rate*(_c39*((0.0) if _c26 else (1.0) if (((_c32*_c33 >= 1.0)) if _c10 else ((_c32*_c34 >= 1.0))) else (_c38*(-_c29*_c37 + 3.0)/_c28**2.0)) - 1.0))) + Kb2_hands*sw_angle + _c18 - _c2 - _c5)/Isw_hands, _c40, -_c40 + sw_angle, _c0, Csc*((sw_rate) if _c19 else (-sw_rate*(_c39*((0.0) if _c26 else (1.0) if (((_c33*_c42 <= -1.0)) if _c10 else ((_c34*_c42 <= -1.0))) else (_c38*(_c37*_c41 + 3.0)/_c27**2.0)) - 1.0))) + _c18, _c11, _c17, _c1, opposite_toe_ratio*psi_opposite, _c8, _c6]
+    _c9 = abs(F_rack_mean + fn_force_bias)
+    _c10 = sqrt(2.0)*sqrt(F_rack_variance)
+    _c11 = (F_rack_variance > 0.0)
+    _c12 = ((_c10) if _c11 else (0.0))
+    _c14 = min(fn_force_max, max(fn_force_min, ((_c12 + _c9) if _c13 else (_c12))))
+    _c16 = _c14*_c15
+    _c19 = _c18*exp(-_c16)
+    _c20 = _c19*z_column
+    _c21 = (sw_rate*z_column <= 0.0)
+    _c22 = _c11 and _c13
+    _c23 = abs(z_column)
+    _c24 = _c15*min(fn_force_max, max(fn_force_min, _c10 + _c9))
+    _c26 = _c25*exp(_c24)
+    _c27 = _c15*min(fn_force_max, max(_c9, fn_force_min))
+    _c28 = _c25*exp(_c27)
+    _c29 = _c15*min(fn_force_max, max(_c10, fn_force_min))
+    _c30 = _c25*exp(_c29)
+    _c33 = (((_c23 <= _c26)) if _c22 else ((((_c23 <= _c28)) if _c13 else ((((_c23 <= _c30)) if _c11 else ((_c23 <= _c32)))))))
+    _c40 = (_c23 - _c26)*exp(-_c24)
+    _c41 = (_c23 - _c28)*exp(-_c27)
+    _c42 = (_c23 - _c30)*exp(-_c29)
+    _c43 = (_c23 - _c32)*exp(-_c31)
+    _c44 = _c23 - _c25*exp(_c16)
+    _c45 = _c19*_c37
+    _c46 = 2.0*_c44*_c45
+    _c47 = _c44**2.0*fn_zero_force**4.0*omega_coefficient**2.0*exp(-4.0*_c14*fn_softening)/fsc**2.0
+    _c48 = _c23*_c45
+    _c49 = y_rack/r_p
+    return [(Cd*(vy_housing - vy_rack) + F_rack - _c0 + _c1 + _c6 + _c8)/m_rack, -(Cb2_hands*sw_rate + Csc*((sw_rate) if _c21 else (-sw_rate*(_c48*((0.0) if _c33 else (1.0) if (((_c39*_c40 >= 1.0)) if _c22 else ((((_c39*_c41 >= 1.0)) if _c13 else ((((_c39*_c42 >= 1.0)) if _c11 else ((_c39*_c43 >= 1.0))))))) else (_c47*(-_c36*_c46 + 3.0)/_c35**2.0)) - 1.0))) + Kb2_hands*sw_angle - _c2 + _c20 - _c5)/Isw_hands, _c49, -_c49 + sw_angle, _c0, Csc*((sw_rate) if _c21 else (-sw_rate*(_c48*((0.0) if _c33 else (1.0) if (((_c40*_c51 <= -1.0)) if _c22 else ((((_c41*_c51 <= -1.0)) if _c13 else ((((_c42*_c51 <= -1.0)) if _c11 else ((_c43*_c51 <= -1.0))))))) else (_c47*(_c46*_c50 + 3.0)/_c34**2.0)) - 1.0))) + _c20, _c12, _c19, _c1, opposite_toe_ratio*psi_opposite, _c8, _c6]

@@ -35,24 +35,26 @@ enum {
     STEERING_EQ_P_fn_force_max = 26,
     STEERING_EQ_P_empirical_column_slip = 27,
     STEERING_EQ_P_amplitude_time_constant = 28,
-    STEERING_EQ_P_hand_inertia = 29,
-    STEERING_EQ_P_hand_damping = 30,
-    STEERING_EQ_P_hand_stiffness = 31,
-    STEERING_EQ_P_opposite_corner = 32,
-    STEERING_EQ_P_opposite_inertia = 33,
-    STEERING_EQ_P_opposite_arm = 34,
-    STEERING_EQ_P_opposite_tie_rod_direction = 35,
-    STEERING_EQ_P_opposite_Ktr = 36,
-    STEERING_EQ_P_opposite_toe_damping = 37,
-    STEERING_EQ_P_opposite_toe_ratio = 38,
-    STEERING_EQ_P_opposite_contact_lever = 39,
-    STEERING_EQ_P_opposite_C_alpha = 40,
-    STEERING_EQ_P_opposite_relaxation_length = 41,
-    STEERING_EQ_P_opposite_pneumatic_trail = 42,
-    STEERING_EQ_P_opposite_C_Mphi = 43,
-    STEERING_EQ_P_opposite_turn_slip_relaxation_length = 44,
-    STEERING_EQ_P_opposite_speed = 45,
-    STEERING_EQ_P_COUNT = 46
+    STEERING_EQ_P_fn_force_measure = 29,
+    STEERING_EQ_P_fn_force_bias = 30,
+    STEERING_EQ_P_hand_inertia = 31,
+    STEERING_EQ_P_hand_damping = 32,
+    STEERING_EQ_P_hand_stiffness = 33,
+    STEERING_EQ_P_opposite_corner = 34,
+    STEERING_EQ_P_opposite_inertia = 35,
+    STEERING_EQ_P_opposite_arm = 36,
+    STEERING_EQ_P_opposite_tie_rod_direction = 37,
+    STEERING_EQ_P_opposite_Ktr = 38,
+    STEERING_EQ_P_opposite_toe_damping = 39,
+    STEERING_EQ_P_opposite_toe_ratio = 40,
+    STEERING_EQ_P_opposite_contact_lever = 41,
+    STEERING_EQ_P_opposite_C_alpha = 42,
+    STEERING_EQ_P_opposite_relaxation_length = 43,
+    STEERING_EQ_P_opposite_pneumatic_trail = 44,
+    STEERING_EQ_P_opposite_C_Mphi = 45,
+    STEERING_EQ_P_opposite_turn_slip_relaxation_length = 46,
+    STEERING_EQ_P_opposite_speed = 47,
+    STEERING_EQ_P_COUNT = 48
 };
 
 
@@ -94,21 +96,23 @@ enum {
     STEERING_EQ_C_fn_force_min = 33,
     STEERING_EQ_C_fn_force_max = 34,
     STEERING_EQ_C_omega_coefficient = 35,
-    STEERING_EQ_C_opposite = 36,
-    STEERING_EQ_C_opposite_Ktr = 37,
-    STEERING_EQ_C_opposite_arm = 38,
-    STEERING_EQ_C_opposite_tie_rod_direction = 39,
-    STEERING_EQ_C_opposite_inertia = 40,
-    STEERING_EQ_C_opposite_toe_damping = 41,
-    STEERING_EQ_C_opposite_toe_ratio = 42,
-    STEERING_EQ_C_opposite_contact_lever = 43,
-    STEERING_EQ_C_opposite_C_alpha = 44,
-    STEERING_EQ_C_opposite_inv_sigma = 45,
-    STEERING_EQ_C_opposite_pneumatic_trail = 46,
-    STEERING_EQ_C_opposite_C_Mphi = 47,
-    STEERING_EQ_C_opposite_inv_sigma_phi = 48,
-    STEERING_EQ_C_opposite_speed = 49,
-    STEERING_EQ_C_COUNT = 50
+    STEERING_EQ_C_peak_measure = 36,
+    STEERING_EQ_C_fn_force_bias = 37,
+    STEERING_EQ_C_opposite = 38,
+    STEERING_EQ_C_opposite_Ktr = 39,
+    STEERING_EQ_C_opposite_arm = 40,
+    STEERING_EQ_C_opposite_tie_rod_direction = 41,
+    STEERING_EQ_C_opposite_inertia = 42,
+    STEERING_EQ_C_opposite_toe_damping = 43,
+    STEERING_EQ_C_opposite_toe_ratio = 44,
+    STEERING_EQ_C_opposite_contact_lever = 45,
+    STEERING_EQ_C_opposite_C_alpha = 46,
+    STEERING_EQ_C_opposite_inv_sigma = 47,
+    STEERING_EQ_C_opposite_pneumatic_trail = 48,
+    STEERING_EQ_C_opposite_C_Mphi = 49,
+    STEERING_EQ_C_opposite_inv_sigma_phi = 50,
+    STEERING_EQ_C_opposite_speed = 51,
+    STEERING_EQ_C_COUNT = 52
 };
 
 
@@ -187,6 +191,7 @@ enum {
     X(fn_force_min) \
     X(fn_force_max) \
     X(amplitude_time_constant) \
+    X(fn_force_bias) \
     X(hand_inertia) \
     X(hand_damping) \
     X(hand_stiffness) \
@@ -206,14 +211,15 @@ enum {
 
 /* the Integer parameters among the arguments of steering_constants */
 #define STEERING_EQ_P_FROM_INTEGER_PARAMETERS(X) \
-    X(friction_model)
+    X(friction_model) \
+    X(fn_force_measure)
 
 /* the Boolean parameters among the arguments of steering_constants */
 #define STEERING_EQ_P_FROM_BOOLEAN_PARAMETERS(X) \
     X(empirical_column_slip) \
     X(opposite_corner)
 
-#define STEERING_EQ_JACOBIAN_COUNT 15
+#define STEERING_EQ_JACOBIAN_COUNT 16
 
 extern const int steering_jacobian_rows[STEERING_EQ_JACOBIAN_COUNT];
 extern const int steering_jacobian_cols[STEERING_EQ_JACOBIAN_COUNT];
@@ -223,7 +229,7 @@ extern const int steering_jacobian_cols[STEERING_EQ_JACOBIAN_COUNT];
 extern const int steering_jacobian_constant_rows[STEERING_EQ_JACOBIAN_CONSTANT_COUNT];
 extern const int steering_jacobian_constant_cols[STEERING_EQ_JACOBIAN_CONSTANT_COUNT];
 
-#define STEERING_EQ_VARIANT_CONSTANT_COUNT 26
+#define STEERING_EQ_VARIANT_CONSTANT_COUNT 29
 
 /* the entries of STEERING_EQ_X that are FMU outputs of the same name */
 #define STEERING_EQ_X_FMU_OUTPUTS(X) \
@@ -271,7 +277,7 @@ void steering_outputs_stick_slip(const double *restrict x, const double *restric
 void steering_rhs_empirical_constants(const double *restrict c, double *restrict constants);
 void steering_rhs_empirical(const double *restrict x, const double *restrict u, const double *restrict c, const double *restrict constants, double *restrict dxdt);
 
-#define STEERING_JACOBIAN_ENTRIES_EMPIRICAL_CONSTANT_COUNT 11
+#define STEERING_JACOBIAN_ENTRIES_EMPIRICAL_CONSTANT_COUNT 14
 void steering_jacobian_entries_empirical_constants(const double *restrict c, double *restrict constants);
 void steering_jacobian_entries_empirical(const double *restrict x, const double *restrict u, const double *restrict c, const double *restrict constants, double *restrict entries);
 
@@ -279,15 +285,15 @@ void steering_jacobian_entries_empirical(const double *restrict x, const double 
 void steering_outputs_empirical_constants(const double *restrict c, double *restrict constants);
 void steering_outputs_empirical(const double *restrict x, const double *restrict u, const double *restrict c, const double *restrict constants, double *restrict out);
 
-#define STEERING_RHS_EMPIRICAL_SLIP_CONSTANT_COUNT 19
+#define STEERING_RHS_EMPIRICAL_SLIP_CONSTANT_COUNT 20
 void steering_rhs_empirical_slip_constants(const double *restrict c, double *restrict constants);
 void steering_rhs_empirical_slip(const double *restrict x, const double *restrict u, const double *restrict c, const double *restrict constants, double *restrict dxdt);
 
-#define STEERING_JACOBIAN_ENTRIES_EMPIRICAL_SLIP_CONSTANT_COUNT 26
+#define STEERING_JACOBIAN_ENTRIES_EMPIRICAL_SLIP_CONSTANT_COUNT 29
 void steering_jacobian_entries_empirical_slip_constants(const double *restrict c, double *restrict constants);
 void steering_jacobian_entries_empirical_slip(const double *restrict x, const double *restrict u, const double *restrict c, const double *restrict constants, double *restrict entries);
 
-#define STEERING_OUTPUTS_EMPIRICAL_SLIP_CONSTANT_COUNT 15
+#define STEERING_OUTPUTS_EMPIRICAL_SLIP_CONSTANT_COUNT 16
 void steering_outputs_empirical_slip_constants(const double *restrict c, double *restrict constants);
 void steering_outputs_empirical_slip(const double *restrict x, const double *restrict u, const double *restrict c, const double *restrict constants, double *restrict out);
 
