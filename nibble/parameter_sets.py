@@ -72,6 +72,20 @@ THESIS: dict[str, Setting] = {
         790.0, "model 1 only (unused by model 0): the sticking value chosen for Table 5.1"
     ),
     "steering.fsc": Setting(0.452, "Table 5.1 break-away friction torque of the column"),
+    # the assist as the thesis's model has it: eq. 5.1's B (theta_sw - theta_p), static
+    "steering.B": Setting(
+        507.6,
+        "Table 5.1's 3.67 N-m/rad read as printed, a pinion torque: 3.67 / r_p on the rack (3 % of the bar)",
+    ),
+    "steering.assist_time_constant": Setting(0.0, "eq. 5.1: the boost acts without a lag"),
+    # eq. 5.6 reads the tie-rod force as the thesis's Simulink had it: a raw signal with its bias
+    "steering.fn_force_measure": Setting(
+        1, "Ch. 5: the steering's input is 'the tie rod force amplitude vs. time', read with its bias"
+    ),
+    "steering.fn_force_bias": Setting(
+        -22.24,
+        "Ch. 4: the tie-rod force's bias of 'a few lbs' (truncated dimensions); -5 lbf in Figs. 6.6, 7.6",
+    ),
 }
 
 F150: dict[str, Setting] = {
@@ -81,13 +95,13 @@ F150: dict[str, Setting] = {
         0.028, "App. D: weights hammered onto the rim; a clip-on weight sits at the 18 in rim flange, RH"
     ),
     "tire.C_alpha": Setting(
-        60000.0, "calibrated in [60, 90] kN/rad (P275/65R18 at 6.5 kN, literature); ended on its lower bound"
+        60000.0, "the low end of 60-90 kN/rad for a P275/65R18 at 6.5 kN (literature); not fitted"
     ),
     # suspension: wheel assembly on the knuckle (unit default); toe path stiffness
     "suspension.Ktr": Setting(
-        1.54e6,
-        "calibrated in [0.65, 2.2] MN/m: Table 4.2 to the K&C toe compliance 0.0031 deg/N.m (Fig. 5.10); "
-        "the model then gives 0.0037 deg/N.m",
+        1.53e6,
+        "identified on the K&C aligning-moment compliance, 0.0031 deg/N.m (Fig. 5.10), with the assist on"
+        " and both wheels loaded (Table 4.2: 650 kN/m gives 0.0059)",
     ),
     # steering: stick-slip column friction, K&C column of Table 5.1
     "steering.friction_model": Setting(
@@ -97,13 +111,17 @@ F150: dict[str, Setting] = {
     "steering.Cb2": Setting(0.89, "Table 5.1, K&C test: column bearing damping 0.89 N.m.s/rad"),
     "steering.r_p": Setting(0.007856, "Table 5.1, K&C test: rack travel 49.36 mm per pinion turn / 2 pi"),
     "steering.Kmesh2": Setting(
-        654.0, "column sticking stiffness identified from eq. 5.6 (Fig. 5.4 shaker tests) with the K&C values"
+        742.7, "identified on eq. 5.6 (the shaker tests, Fig. 5.4) with the assist: RMS ln 0.044"
     ),
-    "steering.fsc": Setting(
-        0.50, "calibrated in [0.452, 2.0] N.m: Table 5.1's break-away to a stiff column's SW friction"
+    "steering.fsc": Setting(0.2938, "identified on eq. 5.6 with the assist, with Kmesh2"),
+    # the hydraulic assist: identified on the road (the steering alone under Fig. 7.5's tie-rod force
+    # gives Fig. 7.1's SW acceleration)
+    "steering.B": Setting(
+        31660.0, "boost ratio N = 2.30 (B = N Ktbar / r_p) fitted on the road: RMS ln 0.11 on the 4 speeds"
     ),
-    # steering.Kb2 was calibrated in [2, 88.42] N.m/rad (Table 5.1 ADAMS / K&C columns) and ended at 2.0,
-    # the unit default, so it is not listed
+    "steering.assist_time_constant": Setting(
+        0.005, "held: the middle of the estimated 1-20 ms (0 ms gives N = 2.08, 10 ms N = 2.86)"
+    ),
 }
 
 PARAMETER_SETS: dict[str, dict[str, Setting]] = {"thesis": THESIS, "f150": F150}
