@@ -99,13 +99,8 @@ def _cmd_sensitivity(args: argparse.Namespace, stop: StopOnSignals) -> int:
 
 
 def _calibration_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The recorded fit for ``--parameter-set f150`` without ``--parameters``; else factors."""
-    from .parameter_sets import CALIBRATION
-    from .studies.calibrate import DEFAULT_PARAMETERS, recorded_options
+    from .studies.calibrate import DEFAULT_PARAMETERS
 
-    recorded = str(CALIBRATION["parameter_set"])
-    if args.parameters is None and (args.parameter_set or "").lower() == recorded:
-        return recorded_options()
     lo, hi = args.bounds
     return {
         "measured_csv": Path(args.measured),
@@ -119,9 +114,27 @@ def _calibration_options(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
+def _cmd_identify_f150(args: argparse.Namespace) -> int:
+    """The f150 set's identification on the truck's tests (nibble.studies.identification)."""
+    from .studies.identification import run_identification
+
+    ssp, out = system_and_outputs(args)
+    record = run_identification(out, ssp, workers=max(1, args.workers))
+    values = record["values"]
+    print(
+        f"f150 identified on the steering of {ssp.name}: boost ratio"
+        f" {record['road']['assist']['boost_ratio']:.3f} (road RMS ln {record['road_rms_ln']:.3f}),"
+        f" Kmesh2 {values['steering.Kmesh2']:.1f} N.m/rad, fsc {values['steering.fsc']:.4f} N.m,"
+        f" Ktr {values['suspension.Ktr']:.4g} N/m; see {out / 'f150.md'}"
+    )
+    return 0
+
+
 def _cmd_calibrate(args: argparse.Namespace, stop: StopOnSignals) -> int:
     from .studies.calibrate import run_calibration
 
+    if args.parameters is None and (args.parameter_set or "").lower() == "f150":
+        return _cmd_identify_f150(args)
     options = _calibration_options(args)
     measured = options.pop("measured_csv")
     out, c = run_study(args, run_calibration, measured, should_stop=stop, **options)
@@ -234,7 +247,7 @@ def add_study_commands(command: Callable[..., argparse.ArgumentParser]) -> None:
         default=None,
         help="factors to fit: keys of nibble.studies.sensitivity.FACTORS or component.variable"
         " (default steering.Cb2,friction_stiffness; with --parameter-set f150 and no --parameters:"
-        " the recorded fit of nibble/parameter_sets.py CALIBRATION)",
+        " the f150 set's identification on the truck's shaker, road and K&C tests, ~20 min)",
     )
     _imbalance_argument(p)
     p.add_argument(

@@ -1,15 +1,15 @@
-"""The two parameter sets of the front corner as data: ``thesis`` and ``f150`` (DESIGN sec. 9).
+"""The two parameter sets of the front corner as data: ``thesis`` and ``f150``.
 
 Each set maps ``component.variable`` to a :class:`Setting` (value plus a one-line justification
 with its source). The unit defaults (the FMUs' start values) ARE the ``f150`` set, so that a host
-that applies no parameter set runs the default F-150 case (issue 13); ``F150`` lists the values
+that applies no parameter set runs the default F-150 case; ``F150`` lists the values
 where it departs from the thesis's tables, each with its reason, and every one equals the unit
 default. ``THESIS`` lists every value that differs from the unit defaults (the thesis's tables and
 App. C switches). Both state where the 28 g imbalance sits. Everything not listed is the unit
 default in both.
 ``IMBALANCE_PARAMETER`` says which tire parameter ``--imbalance-g`` drives in each set (where the
-set puts its imbalance); ``CALIBRATION`` records how the calibrated values of ``f150`` were found,
-so that ``nibble calibrate --parameter-set f150`` can repeat the fit. PARAMETER_SETS.md explains
+set puts its imbalance); ``IDENTIFICATION`` records how the identified values of ``f150`` were
+found, so that ``nibble calibrate --parameter-set f150`` can repeat it. PARAMETER_SETS.md explains
 the choices; PHYSICS_NOTES.md gives their measured effects and the acceptance results.
 
 This module holds data only (no FMI, no simulation): it can move with the studies.
@@ -27,14 +27,6 @@ Value = float | int | bool
 class Setting:
     value: Value
     why: str  # justification and source, one line
-
-
-@dataclass(frozen=True)
-class CalibratedParameter:
-    lower: float
-    upper: float
-    start: float
-    bounds_source: str
 
 
 THESIS: dict[str, Setting] = {
@@ -129,50 +121,45 @@ PARAMETER_SETS: dict[str, dict[str, Setting]] = {"thesis": THESIS, "f150": F150}
 #: Which tire parameter ``--imbalance-g`` sets in each parameter set (where the set puts its imbalance).
 IMBALANCE_PARAMETER: dict[str, str] = {"thesis": "tire.imbalance_mass", "f150": "tire.counterbalance_mass"}
 
-#: The calibration of f150 (DESIGN sec. 9, issue 11): at most four bounded parameters fitted to the
-#: measured first-order SW acceleration at 28 g (ssp/measured_28g_fig7_1.csv) by
-#: ``scipy.optimize.least_squares`` on ln(model / measured) at 65, 70, 75, 80 mph, parameters scaled to
-#: [0, 1] within their bounds. The tie-rod force is not fitted (held-out check).
-CALIBRATION: dict[str, object] = {
+#: How the f150 set's identified values were found (``nibble calibrate --parameter-set f150`` repeats
+#: it: nibble.studies.identification). Each truck test fixes what it measures; the 28 g road runs'
+#: response of the integrated corner is fitted to nothing and stays a prediction.
+IDENTIFICATION: dict[str, object] = {
     "parameter_set": "f150",
-    "target": "ssp/measured_28g_fig7_1.csv",
-    "imbalance_g": 28.0,
-    "speeds_mph": (65.0, 70.0, 75.0, 80.0),
-    "residual": "ln(sw_acc_model / sw_acc_measured), first order, steady state (last half of the run)",
-    "duration_s": 5.0,
-    "step_s": 1e-3,
-    "method": "scipy.optimize.least_squares, bounds (0, 1) on scaled parameters, diff_step 0.1, "
-    "xtol = ftol = 2e-3, at most 36 evaluations; all other values as F150",
-    # the same, as options of nibble.studies.calibrate (nibble calibrate --parameter-set f150)
-    "least_squares": {"diff_step": 0.1, "tolerance": 2e-3, "max_nfev": 36},
-    "parameters": {
-        "suspension.Ktr": CalibratedParameter(
-            6.5e5, 2.2e6, 1.04e6, "Table 4.2 (650 kN/m) to the K&C aligning-moment compliance (Fig. 5.10)"
-        ),
-        "tire.C_alpha": CalibratedParameter(6.0e4, 9.0e4, 6.2e4, "P275/65R18 at 6.5 kN, literature"),
-        "steering.Kb2": CalibratedParameter(2.0, 88.42, 45.0, "Table 5.1: ADAMS and K&C columns"),
-        "steering.fsc": CalibratedParameter(
-            0.452, 2.0, 0.6, "Table 5.1 break-away; 2 N.m is a stiff column's SW friction torque"
-        ),
+    "tests": {
+        "road": "the steering alone driven at the wheel order by Fig. 7.5's tie-rod force must give Fig."
+        " 7.1's SW acceleration: one unknown, the boost ratio N (B = N Ktbar / r_p), on 4 speeds",
+        "shaker": "eq. 5.6 over 5-30 lbf (Fig. 5.4), at the assist of each trial N: Kmesh2 and fsc",
+        "kc": "Fig. 5.10's 0.0031 deg/N.m, assist on, both wheels: Ktr",
+    },
+    "held": {
+        "steering.assist_time_constant": "5 ms, the middle of 1-20 ms on a log scale (the road data cannot"
+        " tell the lag from N: 0 ms gives N 2.08, 10 ms N 2.86)",
+        "tire.C_alpha": "60 kN/rad, the low end of the literature's 60-90 kN/rad; not fitted",
+        "steering.Kb2": "2 N.m/rad, Table 5.1 (ADAMS column)",
     },
     "result": {
-        "suspension.Ktr": 1.5356e6,
-        "tire.C_alpha": 6.0002e4,
-        "steering.Kb2": 2.0009,
-        "steering.fsc": 0.4986,
-        "rms_ln_sw": 0.062,
-        "evaluations": 36,
+        "boost_ratio": 2.297,
+        "steering.B": 31660.0,
+        "steering.Kmesh2": 742.66,
+        "steering.fsc": 0.2938,
+        "suspension.Ktr": 1.5301e6,
+        "road_rms_ln": 0.112,
+        "eq56_rms_ln": 0.044,
+        "leave_one_speed_out_worst_ln": 0.190,
+        "kc_deg_per_nm": 0.00310,
     },
 }
 
 
-#: Investigated and not adopted (PHYSICS_NOTES.md, round 2): the right-hand corner on the rack
-#: (``steering.opposite_corner``, the left corner's mirror reduced to its toe), with the same four
-#: parameters re-calibrated and the right corner tied to the left. It is in the truck (App. D: tested
-#: fully assembled), but it lowers the tie-rod force further (RMS ln 1.34 against 1.19) and fits the
-#: SW acceleration worse (0.101 against 0.062); inside the steering unit it needs the vehicle speed,
-#: which the steering contract does not carry (here a fixed 70 mph); and the corner belongs in the
-#: SSP as a second corner rather than hidden in the steering unit. Kept for studies: ``--set``.
+#: Investigated and not adopted, on the set as it was before the assist (PHYSICS_NOTES.md): the
+#: right-hand corner on the rack (``steering.opposite_corner``, the left corner's mirror reduced to
+#: its toe), with four parameters re-calibrated and the right corner tied to the left. It is in the
+#: truck (App. D: tested fully assembled), but it lowered the tie-rod force further (RMS ln 1.34
+#: against 1.19) and fitted the SW acceleration worse (0.101 against 0.062); inside the steering
+#: unit it needs the vehicle speed, which the steering contract does not carry (here a fixed 70
+#: mph); and the corner belongs in the SSP as a second corner rather than hidden in the steering
+#: unit. Kept for studies: ``--set``.
 RIGHT_CORNER_TRIAL: dict[str, object] = {
     "settings": {
         "steering.opposite_corner": True,

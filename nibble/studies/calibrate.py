@@ -3,19 +3,18 @@
 Each unknown is a bounded quantity mapped onto [0, 1]: either a multiplicative *factor* on a
 named property (a :data:`nibble.studies.sensitivity.FACTORS` key such as ``friction_stiffness``,
 or any ``component.variable`` of the parameter set), log-scaled between its bounds so a factor of
-2 weighs as much as one of 1/2, or a parameter's *value* between physical bounds (the recorded
-calibration of the f150 set, ``nibble.parameter_sets.CALIBRATION``). The residual of speed i is
-``ln(model_i / measured_i)``, a relative misfit that does not let the loudest speed dominate.
-``scipy.optimize.least_squares`` (trust-region reflective, bounds [0, 1]) drives it with a
-forward-difference Jacobian whose perturbed runs are evaluated together, so on a Dask client they
-run in parallel (steps inward at an upper bound, as scipy's own ``2-point`` scheme does).
+2 weighs as much as one of 1/2, or a parameter's *value* between physical bounds. The residual of
+speed i is ``ln(model_i / measured_i)``, a relative misfit that does not let the loudest speed
+dominate. ``scipy.optimize.least_squares`` (trust-region reflective, bounds [0, 1]) drives it with
+a forward-difference Jacobian whose perturbed runs are evaluated together, so on a Dask client
+they run in parallel (steps inward at an upper bound, as scipy's own ``2-point`` scheme does).
 
-``nibble calibrate --parameter-set f150`` without ``--parameters`` repeats the recorded fit: its
-parameters, bounds, start values, run length, step and optimiser settings from ``CALIBRATION``.
-Otherwise the default is cheap, 2.5 s at a 2 ms step (the first-order amplitude over the last
-1.25 s): a calibration of the cheap model, whose factors should be checked with a full run.
-All runs go through the run cache of :mod:`nibble.sweep`, so a repeated or resumed fit costs
-nothing for the points already evaluated.
+The default runs are cheap (``nibble.defaults.CALIBRATION_DURATION_S`` at
+``CALIBRATION_STEP_S``): a calibration of the cheap model, whose factors should be checked with a
+full run. All runs go through the run cache of :mod:`nibble.sweep`, so a repeated or resumed fit
+costs nothing for the points already evaluated. ``nibble calibrate --parameter-set f150`` without
+``--parameters`` is no fit of the road response: it repeats the f150 set's identification on the
+truck's tests (:mod:`nibble.studies.identification`).
 """
 
 from __future__ import annotations
@@ -25,7 +24,7 @@ import dataclasses
 import json
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,8 +33,8 @@ import numpy as np
 
 from master.errors import SimulationError
 
-from .. import parameter_sets, plots
-from ..defaults import DEFAULT_SYSTEM, MEASURED_28G, REPO, RESULTS
+from .. import plots
+from ..defaults import DEFAULT_SYSTEM, MEASURED_28G, RESULTS
 from ..outputs import invalidate
 from ..results_io import write_text_atomic
 from ..sweep import case_spec, run_specs, ssp_digest
@@ -99,11 +98,6 @@ class Unknown:
 def factor_unknowns(names: Sequence[str], bounds: tuple[float, float], start: Sequence[float] | None):
     starts = list(start) if start is not None else [1.0] * len(names)
     return [Unknown(n, bounds[0], bounds[1], float(s)) for n, s in zip(names, starts, strict=True)]
-
-
-def recorded_unknowns(record: Mapping[str, Any] = parameter_sets.CALIBRATION) -> list[Unknown]:
-    """The unknowns of a recorded calibration: parameter values in their physical bounds."""
-    return [Unknown(n, b.lower, b.upper, b.start, "value") for n, b in record["parameters"].items()]
 
 
 @dataclass
@@ -278,22 +272,6 @@ def calibrate(
         tie_rod_after_lbf=tie_rod.tolist(),
         history=model.history,
     )
-
-
-def recorded_options(record: Mapping[str, Any] = parameter_sets.CALIBRATION) -> dict[str, Any]:
-    """``calibrate`` options repeating a recorded calibration (``nibble calibrate --parameter-set f150``)."""
-    fit = record["least_squares"]
-    return {
-        "measured_csv": REPO / record["target"],
-        "unknowns": recorded_unknowns(record),
-        "imbalance_g": float(record["imbalance_g"]),
-        "duration": float(record["duration_s"]),
-        "step": float(record["step_s"]),
-        "max_nfev": int(fit["max_nfev"]),
-        "tolerance": float(fit["tolerance"]),
-        "diff_step": float(fit["diff_step"]),
-        "parameter_set": record["parameter_set"],
-    }
 
 
 def _at_bounds(c: Calibration) -> list[str]:

@@ -27,6 +27,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -34,6 +35,7 @@ from .. import parameter_sets
 from ..defaults import lbf, mph
 from . import cases
 from .column import IdentifiedColumn, Shaker, identify
+from .kc import MEASURED_DEG_PER_NM, tie_rod_for, toe_compliance
 
 
 @dataclass(frozen=True)
@@ -224,3 +226,111 @@ def _plain(value: object) -> object:
     if isinstance(value, Assist | RoadFit | Bound):
         return asdict(value)
     return float(value)  # numpy scalars
+
+
+#: The lags of the lag sensitivity [s]: none, and twice the held one.
+SENSITIVITY_LAGS_S = (0.0, 0.01)
+
+
+def identify_f150(steering_fmu: Path, workers: int = 2, wheel_radius: float | None = None) -> dict[str, Any]:
+    """The three identifications of the f150 set on ``steering_fmu`` (any steering FMU that honours
+    the contract): the road fit with its leave-one-speed-out check and lag sensitivity, the column
+    it implies, and the tie rod from the K&C rig. Returns a plain record (see :func:`write_json`)."""
+    from fmus.steering.parameters import PARAMETERS as STEERING
+    from fmus.tire.parameters import PARAMETERS as TIRE
+
+    steering = f150_steering({p.name: p.default for p in STEERING})
+    radius = wheel_radius or next(float(p.default) for p in TIRE if p.name == "R")
+    with Shaker(steering_fmu, workers=workers) as shaker:
+        steps = SteeringIdentification(shaker, steering, radius)
+        scan = steps.scan()
+        road = steps.result(steps.fit())
+        held_out = leave_one_speed_out(steps)
+        lags = lag_sensitivity(steps, SENSITIVITY_LAGS_S)
+    identified = {**steering, **road.assist.parameters(steering), **road.column}
+    tie_rod = tie_rod_for({}, identified)
+    return {
+        "steering_fmu": Path(steering_fmu).name,
+        "boost_ratio_bounds": BOOST_RATIO,
+        "scan": {f"{n:g}": sw for n, sw in scan.items()},
+        "road": road,
+        "road_rms_ln": road.rms_ln,
+        "leave_one_speed_out": held_out,
+        "lag_sensitivity": lags,
+        "values": {
+            "steering.B": identified["B"],
+            "steering.assist_time_constant": road.assist.lag_s,
+            "steering.Kmesh2": road.column["Kmesh2"],
+            "steering.fsc": road.column["fsc"],
+            "suspension.Ktr": tie_rod,
+        },
+        "kc_deg_per_nm": toe_compliance({"Ktr": tie_rod}, identified).deg_per_nm,
+    }
+
+
+def identification_markdown(record: Mapping[str, Any]) -> str:
+    """The identification's record as a report section."""
+    road = record["road"]
+    ratio = road["assist"]["boost_ratio"]
+    rows = zip(road["speeds_mph"], road["sw_measured"], road["sw_model"], strict=True)
+    worst = max(abs(r["ln_error"]) for r in record["leave_one_speed_out"])
+    values = record["values"]
+    return "\n".join(
+        [
+            "## Identification of the f150 steering and tie rod",
+            "",
+            "Each test of the truck fixes what it measures; the 28 g road runs' response to the imbalance"
+            " is not among them, so the integrated corner predicts it with nothing fitted to it.",
+            "",
+            f"1. **Road, steering alone** (`{record['steering_fmu']}` driven by Fig. 7.5's tie-rod force at"
+            f" the wheel order; Fig. 7.1's SW acceleration as the target): boost ratio N = **{ratio:.2f}**"
+            f" (bounds {BOOST_RATIO.lower:g}-{BOOST_RATIO.upper:g}; on a bound: {road['on_bound']}), lag held"
+            f" at {road['assist']['lag_s'] * 1e3:g} ms. One unknown on four speeds: RMS ln"
+            f" {record['road_rms_ln']:.3f}.",
+            f"2. **Shaker** (eq. 5.6 over 5-30 lbf) at that assist: `Kmesh2` ="
+            f" {values['steering.Kmesh2']:.1f} N.m/rad, `fsc` = {values['steering.fsc']:.4f} N.m,"
+            f" RMS ln(f/eq. 5.6) {road['eq56_rms_ln']:.3f}.",
+            "3. **K&C rig** (Fig. 5.10, assist on, both wheels): `Ktr` ="
+            f" {values['suspension.Ktr'] / 1e6:.3f} MN/m gives {record['kc_deg_per_nm']:.5f} deg/N.m"
+            f" (measured {MEASURED_DEG_PER_NM:g}).",
+            "",
+            "| speed [mph] | measured SW [deg/s2] | steering alone [deg/s2] |",
+            "|---|---|---|",
+            *[f"| {v:g} | {m:.0f} | {s:.0f} |" for v, m, s in rows],
+            "",
+            "Leave one speed out (fit on three, predict the fourth): "
+            + ", ".join(
+                f"{r['left_out_mph']:g} mph N {r['boost_ratio']:.2f}, ln error {r['ln_error']:+.3f}"
+                for r in record["leave_one_speed_out"]
+            )
+            + f"; worst |ln| {worst:.3f}.",
+            "",
+            "The lag cannot be told from the ratio on these data: "
+            + ", ".join(
+                f"{r['lag_s'] * 1e3:g} ms gives N {r['boost_ratio']:.2f} (RMS ln {r['rms_ln']:.3f})"
+                for r in record["lag_sensitivity"]
+            )
+            + ".",
+            "",
+        ]
+    )
+
+
+def run_identification(out_dir: Path, ssp: Path, workers: int = 2) -> dict[str, Any]:
+    """:func:`identify_f150` on the steering of the system ``ssp`` (its component ``steering``: the
+    archive's own FMU, ours or a supplier's), the record (``f150.json``) and the report section
+    (``f150.md``) written to ``out_dir``."""
+    from master.ssp import open_system
+
+    from ..results_io import write_text_atomic
+
+    with open_system(ssp) as system:
+        steering = next((c for c in system.components if c.name == "steering"), None)
+        if steering is None:
+            raise ValueError(f"{ssp}: no component named 'steering' to identify")
+        record = identify_f150(system.root / steering.source, workers)
+    record = json.loads(json.dumps(record, default=_plain))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_json(out_dir / "f150.json", record)
+    write_text_atomic(out_dir / "f150.md", identification_markdown(record))
+    return record

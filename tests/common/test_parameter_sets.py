@@ -54,17 +54,22 @@ def test_imbalance_goes_where_the_set_puts_it(name, expected):
     assert ps.values(name.upper())[expected] == pytest.approx(0.028)
 
 
-def test_calibration_record_is_complete_and_inside_its_bounds():
-    record = ps.CALIBRATION
-    parameters = record["parameters"]
-    assert 1 <= len(parameters) <= 4
-    for key, bounds in parameters.items():
-        assert bounds.lower < bounds.upper and bounds.bounds_source
-        assert bounds.lower <= bounds.start <= bounds.upper
-        assert bounds.lower <= record["result"][key] <= bounds.upper
-    for key in parameters:  # the unit default (= the f150 set) is the fitted value
+def test_the_identified_values_are_the_unit_defaults_and_the_f150_set():
+    """What the identification found is what the FMUs start with (the f150 set is the defaults),
+    and B is the identified boost ratio on the set's own torsion bar and pinion (B = N Ktbar / r_p)."""
+    record = ps.IDENTIFICATION["result"]
+    identified = {k: v for k, v in record.items() if "." in k}
+    assert set(identified) >= {"steering.B", "steering.Kmesh2", "steering.fsc", "suspension.Ktr"}
+    for key, value in identified.items():
         unit, variable = key.split(".", 1)
-        assert _declared(unit)[variable].default == pytest.approx(record["result"][key], rel=0.01), key
+        assert _declared(unit)[variable].default == pytest.approx(value, rel=0.01), key
+        assert ps.F150[key].value == pytest.approx(value, rel=0.01), key
+    steering = _declared("steering")
+    ktbar, r_p = steering["Ktbar"].default, ps.F150["steering.r_p"].value
+    assert record["steering.B"] == pytest.approx(record["boost_ratio"] * ktbar / r_p, rel=1e-3)
+    for key in ps.IDENTIFICATION["held"]:  # a held value names a real parameter
+        unit, variable = key.split(".", 1)
+        assert variable in _declared(unit), key
 
 
 def test_the_right_corner_trial_names_real_steering_parameters_and_mirrors_the_left():

@@ -154,32 +154,29 @@ def test_measured_table_is_the_thesis_fig_7_1(tmp_path):
         calibrate.read_measured(bad)
 
 
-def test_the_recorded_f150_calibration_is_what_nibble_calibrate_repeats():
-    """`nibble calibrate --parameter-set f150` runs the fit of parameter_sets.CALIBRATION: its
-    parameters as values in their physical bounds, from its start, on its target and run length."""
+def test_nibble_calibrate_on_f150_runs_the_identification_not_a_fit(monkeypatch, tmp_path, capsys):
+    """`nibble calibrate --parameter-set f150` without --parameters repeats the set's
+    identification on the steering of the selected system; with --parameters it is a factor fit."""
+    from nibble import cli
     from nibble.cli import build_parser
     from nibble.cli_studies import _calibration_options
-    from nibble.parameter_sets import CALIBRATION
+    from nibble.studies import identification
 
-    args = build_parser().parse_args(["calibrate", "--parameter-set", "F150"])
-    options = _calibration_options(args)
-    unknowns = {u.name: u for u in options["unknowns"]}
-    assert set(unknowns) == set(CALIBRATION["parameters"]) and len(unknowns) <= 4
-    for name, recorded in CALIBRATION["parameters"].items():
-        u = unknowns[name]
-        assert (u.kind, u.lower, u.upper, u.start) == (
-            "value",
-            recorded.lower,
-            recorded.upper,
-            recorded.start,
-        )
-        assert u.at(u.scaled(recorded.start)) == pytest.approx(recorded.start)
-    assert options["measured_csv"].name == "measured_28g_fig7_1.csv"
-    assert (options["duration"], options["step"], options["parameter_set"]) == (
-        CALIBRATION["duration_s"],
-        CALIBRATION["step_s"],
-        CALIBRATION["parameter_set"],
-    )
+    seen = {}
+
+    def identified(out_dir, ssp, workers=2):
+        seen.update(out=out_dir, ssp=ssp, workers=workers)
+        return {
+            "road": {"assist": {"boost_ratio": 2.5}},
+            "road_rms_ln": 0.1,
+            "values": {"steering.Kmesh2": 700.0, "steering.fsc": 0.3, "suspension.Ktr": 1.5e6},
+        }
+
+    monkeypatch.setattr(identification, "run_identification", identified)
+    code = cli.main(["calibrate", "--parameter-set", "F150", "--workers", "1", "--out", str(tmp_path / "c")])
+    assert code == 0
+    assert seen["out"] == tmp_path / "c" and seen["workers"] == 1 and seen["ssp"].suffix == ".ssp"
+    assert "boost ratio 2.500" in capsys.readouterr().out
     # with --parameters it is a factor fit on the chosen set
     args = build_parser().parse_args(
         ["calibrate", "--parameter-set", "thesis", "--parameters", "steering.Cb2"]

@@ -15,7 +15,7 @@ from fmus.suspension.equations import SuspensionModel
 from nibble import parameter_sets
 from nibble.defaults import DIST
 from nibble.studies import identification, kc
-from nibble.studies.column import Shaker, eq56_hz
+from nibble.studies.column import Shaker, ShakerCurve, ShakerPoint, eq56_hz
 
 pytestmark = pytest.mark.slow
 
@@ -119,3 +119,29 @@ def test_an_assist_parameterised_by_its_boost_ratio():
 def test_a_bound_names_a_value_that_ends_on_it():
     bound = identification.Bound("x", 1.0, 3.0, "test")
     assert bound.on_bound(1.0) and bound.on_bound(3.0) and not bound.on_bound(2.0)
+
+
+def test_the_road_fit_recovers_a_boost_ratio_it_was_given(shaker, monkeypatch):
+    """The road fit is a fit that can fail: made-up road targets computed at N = 1.7 (a value off
+    the scan's grid) with the column held, the fit must find 1.7 again (within the spline's
+    interpolation, 3 %) and reproduce the targets; targets it cannot reach end on a bound."""
+    on_eq56 = ShakerPoint(10.0, eq56_hz(10.0), eq56_hz(10.0), 1.0, False)
+    column = identification.IdentifiedColumn({"Kmesh2": 742.7, "fsc": 0.2938}, ShakerCurve({}, (on_eq56,)), 0)
+
+    class HeldColumn(identification.SteeringIdentification):
+        def column(self, assist):
+            return column
+
+    steering = identification.f150_steering({p.name: p.default for p in STEERING})
+    steps = HeldColumn(shaker, steering, 0.4)
+    truth = identification.Assist(1.7)
+    targets = steps.road_sw(truth)
+    monkeypatch.setattr(
+        identification, "measured_sw", lambda speeds: [targets[0:4][i] for i in range(len(speeds))]
+    )
+    ratio = steps.fit(ratios=(1.0, 1.5, 2.0, 3.0))
+    assert ratio == pytest.approx(1.7, rel=0.03)
+    fitted = steps.result(ratio)
+    assert fitted.rms_ln < 0.02 and not fitted.on_bound
+    monkeypatch.setattr(identification, "measured_sw", lambda speeds: [1e6] * len(speeds))
+    assert identification.BOOST_RATIO.on_bound(steps.fit(ratios=(1.0, 1.5, 2.0, 3.0)))
