@@ -5,7 +5,9 @@ the departures of f150 with their measured effects and what drives the tie-rod f
 (``drivers``), the 400 deg/s2 crossing and the stability grid (``grid``), the communication-step
 convergence (``convergence``), the thesis set at the thesis's 4 ms step (``thesis_step``), then
 the sections of the studies that run from their own commands (sweep, sensitivity, calibration)
-when their results exist. Every acceptance figure of issue 11 is listed as met or missed. Runs
+when their results exist; the f150 identification (``nibble calibrate --parameter-set f150``) and
+the scan of the corner across the assist and the tie rod follow section 2. Every acceptance
+figure is listed as met or missed. Runs
 go through the sweep's run cache (``out/report_cache``) and, with a Dask client, in parallel. A
 long study: it runs from its own command, not from the test suite.
 """
@@ -22,6 +24,8 @@ from ..defaults import DEFAULT_SYSTEM, IMBALANCE_G, NATIVE_SYSTEM, RESULTS, SPEE
 from ..nvh import nibble_summary
 from ..results_io import write_text_atomic
 from ..studies import cases as studies
+from ..studies.identification import identification_markdown
+from .assist_scan import SCAN_TIE_RODS, assist_scan_section
 from .convergence import convergence_section
 from .drivers import departures_section, drivers_section
 from .figures import integrated_case_figures
@@ -31,6 +35,7 @@ from .thesis_step import thesis_step_section
 from .validation import (
     acceptance_section,
     crossing_acceptance,
+    identification_acceptance,
     integrated_section,
     speed_results,
     speed_section,
@@ -145,6 +150,11 @@ def _sections(
     text, items = speed_section(speed_results(by_set), out)
     sections.append(text)
     acceptance += items
+    identified = _identification(out)
+    if identified is not None:
+        sections.append(identification_markdown(identified))
+    acceptance += identification_acceptance(identified)
+    sections.append(assist_scan_section(runner, *_scan_inputs()))
 
     # 3-4. Departures of f150; what drives the tie rod.
     sections += [departures_section(runner), drivers_section(runner)]
@@ -167,3 +177,21 @@ def _sections(
     acceptance += items
     sections += study_sections(out)
     return sections, acceptance
+
+
+def _identification(out: Path) -> dict | None:
+    """The f150 identification's record (``out/calibration/f150.json``), None when not run."""
+    import json
+
+    path = out / "calibration" / "f150.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _scan_inputs() -> tuple[dict[str, float], dict[float, float]]:
+    """The f150 steering (the declared defaults) and the K&C compliance of each scanned tie rod."""
+    from fmus.steering.parameters import PARAMETERS
+
+    from ..studies.kc import toe_compliance
+
+    steering = {p.name: float(p.default) for p in PARAMETERS if isinstance(p.default, int | float)}
+    return steering, {k: toe_compliance({"Ktr": k}, {}).deg_per_nm for k in SCAN_TIE_RODS}

@@ -12,7 +12,7 @@ from ..studies import cases as studies
 from .runs import Runner
 
 #: Each thing f150 adds or changes against the thesis's model, and the values that take it out
-#: again (the thesis's form). PHYSICS_NOTES.md section 2 gives the sources.
+#: again (the thesis's form). PARAMETER_SETS.md gives the sources.
 DEPARTURES: tuple[tuple[str, dict[str, object]], ...] = (
     ("wheel assembly on the knuckle (App. C has none)", {"suspension.appendix_c_kinetic_energy": True}),
     ("Fy at the contact point (App. C: at the wheel centre)", {"suspension.appendix_c_lateral_force": True}),
@@ -25,8 +25,10 @@ DEPARTURES: tuple[tuple[str, dict[str, object]], ...] = (
     ("stick-slip column friction (thesis: eq. 5.6 element)", {"steering.friction_model": 0}),
     ("K&C damping and pinion radius (thesis: ADAMS column)",
      {"steering.Cd": 30.0, "steering.Cb2": 0.64, "steering.r_p": 7.23e-3}),
-    ("calibrated C_alpha 60 kN/rad (Table 3.1: 15 kN/rad)", {"tire.C_alpha": 15000.0}),
-    ("calibrated tie rod Ktr 1.54 MN/m (Table 4.2: 650 kN/m)", {"suspension.Ktr": 650000.0}),
+    ("C_alpha 60 kN/rad, the literature's low end (Table 3.1: 15 kN/rad)", {"tire.C_alpha": 15000.0}),
+    ("tie rod Ktr 1.53 MN/m from the K&C rig (Table 4.2: 650 kN/m)", {"suspension.Ktr": 650000.0}),
+    ("hydraulic assist N 2.3 with a 5 ms lag (thesis: B 508 N/rad, no lag)",
+     {"steering.B": 507.6, "steering.assist_time_constant": 0.0}),
 )  # fmt: skip
 
 
@@ -66,8 +68,7 @@ def departures_section(runner: Runner, speed_mph: float = 70.0, imbalance_g: flo
             "",
             "Each row takes one item out of f150 again (back to the thesis's form) and nothing else;"
             f" f150 itself: {_cells(base, base).split(' | ')[0]} deg/s2,"
-            f" {base.tie_rod_force_lbf if base else math.nan:.1f} lbf. Sources and the full chain:"
-            " PHYSICS_NOTES.md, section 2.",
+            f" {base.tie_rod_force_lbf if base else math.nan:.1f} lbf. Sources: PARAMETER_SETS.md.",
             "",
             "| item of f150 | taken out with | SW acc. [deg/s2] | change | tie rod [lbf] | change |",
             "|---|---|---|---|---|---|",

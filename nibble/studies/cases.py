@@ -21,11 +21,15 @@ from ..nvh import SUMMARY_VARIABLES, NibbleSummary, nibble_summary
 
 RECORDED = list(SUMMARY_VARIABLES)
 
-# Thesis anchors (Figs. 7.1, 7.2, 7.5), 28 g at 65/70/75/80 mph.
+# The thesis's figures at 28 g, 65/70/75/80 mph. Fig. 7.1's and 7.5's traces are read as the level
+# they reach (the point values), Figs. 7.2 and 7.5 also as bands: the axis-tick interval the
+# trace's peak lies in. Fig. 7.1's axis reaches -400..300, +-500, +-500 and -600..800 deg/s2.
 THESIS_SPEEDS_MPH = (65.0, 70.0, 75.0, 80.0)
 MEASURED_SW_ACC = (300.0, 500.0, 550.0, 700.0)  # deg/s2, Fig. 7.1
-THESIS_MODEL_SW_ACC = (500.0, 1000.0, 1500.0, 1000.0)  # deg/s2, Fig. 7.2
-MEASURED_TIE_ROD_LBF = (20.0, 40.0, 40.0, 40.0)  # Fig. 7.5
+THESIS_MODEL_SW_ACC = (500.0, 1000.0, 1500.0, 1000.0)  # deg/s2, Fig. 7.2 (the bands' upper ticks)
+THESIS_MODEL_SW_BANDS = ((250.0, 500.0), (500.0, 1000.0), (1000.0, 1500.0), (500.0, 1000.0))  # Fig. 7.2
+MEASURED_TIE_ROD_LBF = (20.0, 40.0, 40.0, 40.0)  # Fig. 7.5 (the bands' upper ticks)
+MEASURED_TIE_ROD_BANDS_LBF = ((10.0, 20.0), (20.0, 40.0), (20.0, 40.0), (20.0, 40.0))  # Fig. 7.5
 THESIS_MODEL_TIE_ROD_LBF = tuple(v / 2 for v in MEASURED_TIE_ROD_LBF)  # "about half", Fig. 7.6
 
 

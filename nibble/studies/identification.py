@@ -64,6 +64,8 @@ SENSITIVITY_RATIOS = (1.0, 2.0, 3.0)
 LAG_S = 0.005
 #: The column's search bounds on the shaker (wide: the eq. 5.6 fit decides).
 COLUMN_BOUNDS = {"Kmesh2": (100.0, 5000.0), "fsc": (0.05, 5.0)}
+#: The K&C fit's search bounds of the tie-rod stiffness [N/m] (wide: the compliance decides).
+TIE_ROD_BOUNDS = (3.0e5, 6.0e6)
 COLUMN_START_KMESH2 = 700.0  # N.m/rad, near every identification seen (650-850)
 COLUMN_START_PINION_TORQUE = 0.96  # N.m: fsc (1 + N) came out at 0.95-0.97 for N = 0.5-3
 
@@ -248,7 +250,7 @@ def identify_f150(steering_fmu: Path, workers: int = 2, wheel_radius: float | No
         held_out = leave_one_speed_out(steps)
         lags = lag_sensitivity(steps, SENSITIVITY_LAGS_S)
     identified = {**steering, **road.assist.parameters(steering), **road.column}
-    tie_rod = tie_rod_for({}, identified)
+    tie_rod = tie_rod_for({}, identified, bounds=TIE_ROD_BOUNDS)
     return {
         "steering_fmu": Path(steering_fmu).name,
         "boost_ratio_bounds": BOOST_RATIO,
@@ -284,7 +286,7 @@ def identification_markdown(record: Mapping[str, Any]) -> str:
             "",
             f"1. **Road, steering alone** (`{record['steering_fmu']}` driven by Fig. 7.5's tie-rod force at"
             f" the wheel order; Fig. 7.1's SW acceleration as the target): boost ratio N = **{ratio:.2f}**"
-            f" (bounds {BOOST_RATIO.lower:g}-{BOOST_RATIO.upper:g}; on a bound: {road['on_bound']}), lag held"
+            f" ({'ON ITS BOUND' if road['on_bound'] else 'inside its bounds'}), lag held"
             f" at {road['assist']['lag_s'] * 1e3:g} ms. One unknown on four speeds: RMS ln"
             f" {record['road_rms_ln']:.3f}.",
             f"2. **Shaker** (eq. 5.6 over 5-30 lbf) at that assist: `Kmesh2` ="
@@ -294,9 +296,22 @@ def identification_markdown(record: Mapping[str, Any]) -> str:
             f" {values['suspension.Ktr'] / 1e6:.3f} MN/m gives {record['kc_deg_per_nm']:.5f} deg/N.m"
             f" (measured {MEASURED_DEG_PER_NM:g}).",
             "",
+            "| fitted | value | bounds | source of the bounds | on a bound |",
+            "|---|---|---|---|---|",
+            *[
+                f"| {name} | {value:.4g} | {lo:g}-{hi:g} | {source} | {'**yes**' if on else 'no'} |"
+                for name, value, (lo, hi), source, on in _fitted(record)
+            ],
+            "",
             "| speed [mph] | measured SW [deg/s2] | steering alone [deg/s2] |",
             "|---|---|---|",
             *[f"| {v:g} | {m:.0f} | {s:.0f} |" for v, m, s in rows],
+            "",
+            "The scan the fit interpolates (steering alone, column identified at each N) [deg/s2]:",
+            "",
+            "| N | " + " | ".join(f"{v:g} mph" for v in road["speeds_mph"]) + " |",
+            "|---|" + "---|" * len(road["speeds_mph"]),
+            *[f"| {n} | " + " | ".join(f"{x:.0f}" for x in sw) + " |" for n, sw in record["scan"].items()],
             "",
             "Leave one speed out (fit on three, predict the fourth): "
             + ", ".join(
@@ -314,6 +329,25 @@ def identification_markdown(record: Mapping[str, Any]) -> str:
             "",
         ]
     )
+
+
+def _fitted(record: Mapping[str, Any]) -> list[tuple[str, float, tuple[float, float], str, bool]]:
+    """Each identified value with its bounds, their source and whether it ended on one."""
+    values = record["values"]
+
+    def on(value: float, lo: float, hi: float) -> bool:
+        return Bound("", lo, hi, "").on_bound(value)
+
+    ratio = record["road"]["assist"]["boost_ratio"]
+    rows = [("boost ratio N (road)", ratio, (BOOST_RATIO.lower, BOOST_RATIO.upper), BOOST_RATIO.source)]
+    rows += [
+        (f"steering.{k} (shaker)", values[f"steering.{k}"], b, "wide: eq. 5.6 decides")
+        for k, b in COLUMN_BOUNDS.items()
+    ]
+    rows.append(
+        ("suspension.Ktr (K&C) [N/m]", values["suspension.Ktr"], TIE_ROD_BOUNDS, "wide: Fig. 5.10 decides")
+    )
+    return [(n, v, b, src, on(v, *b)) for n, v, b, src in rows]
 
 
 def run_identification(out_dir: Path, ssp: Path, workers: int = 2) -> dict[str, Any]:

@@ -26,11 +26,14 @@ from .simulate import simulate
 from .steering_estimates import linear_modes, measured_resonance
 
 #: Table 5.1's ADAMS column where the unit defaults (the F-150 set: K&C column, stick-slip model)
-#: depart from it. The Ch. 5 studies and their tests run on it; each names its friction model.
+#: depart from it: the thesis set's steering less its column model and its reading of eq. 5.6's
+#: input (the tie-rod force's static bias belongs to the road, not to the shaker or Table 5.1).
+#: The Ch. 5 studies and their tests run on it; each names its friction model.
 TABLE_5_1: dict[str, float | int] = {
     key.split(".", 1)[1]: setting.value
     for key, setting in parameter_sets.THESIS.items()
-    if key.startswith("steering.") and key != "steering.friction_model"
+    if key.startswith("steering.")
+    and key not in ("steering.friction_model", "steering.fn_force_measure", "steering.fn_force_bias")
 }
 
 

@@ -92,12 +92,12 @@ def test_mirror_signs_rack_left_steers_the_right_wheel_left_and_is_resisted():
     model = SteeringModel({"opposite_corner": True, "opposite_speed": 20.0, "friction_model": 1})
     u = {"F_rack": 200.0}
     x = model.initial_state(0.0, u)
-    for i in range(3000):
+    for i in range(6000):  # 6 s: with the assist the column's stick-slip creeps for ~4 s
         x = model.step(i * 1e-3, x, u, 1e-3)
-    out = model.outputs(3.0, x, u)
+    out = model.outputs(6.0, x, u)
     assert out["y_rack"] > 0.0 and out["toe_opposite"] > 0.0
     assert out["F_rack_opposite"] < 0.0
-    assert abs(model.derivatives(3.0, x, u)[I_Y_RACK]) < 1e-6  # at rest
+    assert abs(model.derivatives(6.0, x, u)[I_Y_RACK]) < 1e-6  # at rest
 
 
 def test_switched_off_it_leaves_the_rack_alone():

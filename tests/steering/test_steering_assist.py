@@ -50,7 +50,8 @@ def test_the_pinion_carries_one_over_one_plus_n_of_a_quasi_static_rack_force(rat
     10 lbf nothing slips and the rack-housing friction f_rh takes a few per cent; at 40 lbf the
     column slips without an assist and f_rh reaches its break-away force."""
     model = SteeringModel()  # the F-150 defaults: stick-slip friction, the K&C column
-    model = SteeringModel({"B": boost_gain(model, ratio), "assist_time_constant": tau})
+    # a column break-away of 0.5 N.m: 10 lbf (0.35 N.m on the pinion) sticks even without an assist
+    model = SteeringModel({"B": boost_gain(model, ratio), "assist_time_constant": tau, "fsc": 0.5})
     force = force_lbf * lbf
     out = hold(model, force, stop=stop)
     carried = force - out["f_rack_housing"]
@@ -131,7 +132,7 @@ def test_the_valve_curve_is_linear_to_its_knee_and_saturates_smoothly_above():
     rising, below assist_force_max and approaching it; odd in the windup."""
     model = SteeringModel()
     gain = boost_gain(model, 2.0)
-    model = SteeringModel({"B": gain, "assist_force_max": 1000.0})
+    model = SteeringModel({"B": gain, "assist_force_max": 1000.0, "assist_time_constant": 0.0})
     knee, f_max = model.p.assist_linear_windup, model.p.assist_force_max
     assert knee == pytest.approx(math.radians(1.0), rel=1e-15)  # the thesis's "about one degree"
     inside = np.linspace(-knee, knee, 41)
@@ -150,7 +151,7 @@ def test_the_valve_curve_is_linear_to_its_knee_and_saturates_smoothly_above():
 
 def test_without_lag_the_state_rests_and_the_static_curve_acts():
     model = SteeringModel()
-    model = SteeringModel({"B": boost_gain(model, 2.0)})
+    model = SteeringModel({"B": boost_gain(model, 2.0), "assist_time_constant": 0.0})
     x = np.zeros(N_STATES)
     x[gen.STATE_NAMES.index("sw_angle")], x[I_ASSIST] = 1e-3, 123.0
     u = {"F_rack": 0.0}

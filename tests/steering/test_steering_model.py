@@ -250,7 +250,7 @@ def test_state_layout_names():
         ("Cd", -30.0, ">= 0 N.s/m"),
         ("Cb2", -0.1, ">= 0 N.m.s/rad"),
         ("Csc", -0.2, ">= 0 N.m.s/rad"),
-        ("fsc", 0.0, ">= 5e-07 N.m"),
+        ("fsc", 0.0, ">= 2.938e-07 N.m"),  # 1e-6 of the default, as the others
         ("friction_model", 2, "one of [0, 1]"),
         ("friction_model", 0.5, "an integer"),
         ("Isw", math.nan, "a finite number"),
