@@ -1,6 +1,6 @@
 """The thesis set at the thesis's 250 Hz communication step (4 ms), 30 g at 70 mph.
 
-Issue 11 asks that the thesis set run there without silently diverging. Each coupling scheme
+The thesis set must run there without silently diverging. Each coupling scheme
 the master offers, the tire's other way of reading its held hub inputs (the unit default: the
 start of the step, a forward path; the set reads them as the end) and the thesis's own scheme
 run the case at 4 ms; the outcome is put beside the default-step run:

@@ -53,7 +53,8 @@ class Bound:
 
 BOOST_RATIO = Bound(
     "boost ratio", 0.5, 4.0,
-    "a center-open rotary valve assists at slight inputs (SAE 960929), far below its parking boost"
+    "a centre-open rotary valve gives little boost on centre (Gillespie, Fundamentals of Vehicle Dynamics,"
+    " ch. 8), far below its parking boost"
     " (Fig. 5.7: a secant ratio of ~13 at 4 deg on an 804 mm2 piston)",
 )  # fmt: skip
 #: The scan of the road fit: boost ratios across BOOST_RATIO's bounds.
