@@ -10,7 +10,7 @@ default in both.
 ``IMBALANCE_PARAMETER`` says which tire parameter ``--imbalance-g`` drives in each set (where the
 set puts its imbalance); ``IDENTIFICATION`` records how the identified values of ``f150`` were
 found, so that ``nibble calibrate --parameter-set f150`` can repeat it. PARAMETER_SETS.md explains
-the choices; PHYSICS_NOTES.md gives their measured effects and the acceptance results.
+the choices; docs/DECISIONS.md gives their measured effects and the acceptance results.
 
 This module holds data only (no FMI, no simulation): it can move with the studies.
 """
@@ -152,7 +152,7 @@ IDENTIFICATION: dict[str, object] = {
 }
 
 
-#: Investigated and not adopted, on the set as it was before the assist (PHYSICS_NOTES.md): the
+#: Investigated and not adopted, on the set as it was before the assist (docs/DECISIONS.md): the
 #: right-hand corner on the rack (``steering.opposite_corner``, the left corner's mirror reduced to
 #: its toe), with four parameters re-calibrated and the right corner tied to the left. It is in the
 #: truck (App. D: tested fully assembled), but it lowered the tie-rod force further (RMS ln 1.34

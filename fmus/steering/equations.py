@@ -89,8 +89,9 @@ The right-hand corner on the rack: ``opposite_corner.py``; the driver's hands: `
 
 Defaults are the F-150 case (nibble/parameter_sets.py ``F150``), so that a host that applies no
 parameter set gets it: model 1, the K&C test column of Table 5.1 (Cd = 2000 N.s/m, Cb2 = 0.89
-N.m.s/rad, r_p = 7.856 mm), Kmesh2 = 654 N.m/rad identified from eq. 5.6 with it, and the
-calibrated fsc = 0.50 N.m. The thesis set selects model 0 and Table 5.1's ADAMS values.
+N.m.s/rad, r_p = 7.856 mm), the hydraulic assist B = 31660 N/rad with a 5 ms valve lag, and
+Kmesh2 = 742.7 N.m/rad, fsc = 0.2938 N.m identified on eq. 5.6 with that assist
+(results/calibration/f150.md). The thesis set selects model 0 and Table 5.1's ADAMS values.
 
 Integration: TR-BDF2 (:func:`..common.integrate.advance`) in fixed substeps of at most
 ``max_substep``; the 470 Hz housing mode and the stick-slip switching make the system stiff.

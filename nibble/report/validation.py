@@ -241,7 +241,7 @@ def acceptance_section(items: Sequence[tuple[str, bool, str]]) -> str:
         "",
         f"{len(items) - len(missed)} of {len(items)} met. A missed figure is reported as missed; its"
         " reason is in the section that measures it (the f150 tie rod: sections 2 and 2b; the thesis"
-        " set's 28 g response: section 2 and PHYSICS_NOTES.md).",
+        " set's 28 g response: section 2 and docs/DECISIONS.md).",
         "",
         "| item | result | |",
         "|---|---|---|",
