@@ -1,16 +1,16 @@
-"""The two parameter sets of the front corner as data: ``thesis`` and ``f150`` (DESIGN sec. 9).
+"""The two parameter sets of the front corner as data: ``thesis`` and ``f150``.
 
 Each set maps ``component.variable`` to a :class:`Setting` (value plus a one-line justification
 with its source). The unit defaults (the FMUs' start values) ARE the ``f150`` set, so that a host
-that applies no parameter set runs the default F-150 case (issue 13); ``F150`` lists the values
+that applies no parameter set runs the default F-150 case; ``F150`` lists the values
 where it departs from the thesis's tables, each with its reason, and every one equals the unit
 default. ``THESIS`` lists every value that differs from the unit defaults (the thesis's tables and
 App. C switches). Both state where the 28 g imbalance sits. Everything not listed is the unit
 default in both.
 ``IMBALANCE_PARAMETER`` says which tire parameter ``--imbalance-g`` drives in each set (where the
-set puts its imbalance); ``CALIBRATION`` records how the calibrated values of ``f150`` were found,
-so that ``nibble calibrate --parameter-set f150`` can repeat the fit. PARAMETER_SETS.md explains
-the choices; PHYSICS_NOTES.md gives their measured effects and the acceptance results.
+set puts its imbalance); ``IDENTIFICATION`` records how the identified values of ``f150`` were
+found, so that ``nibble calibrate --parameter-set f150`` can repeat it. PARAMETER_SETS.md explains
+the choices; docs/DECISIONS.md gives their measured effects and the acceptance results.
 
 This module holds data only (no FMI, no simulation): it can move with the studies.
 """
@@ -27,14 +27,6 @@ Value = float | int | bool
 class Setting:
     value: Value
     why: str  # justification and source, one line
-
-
-@dataclass(frozen=True)
-class CalibratedParameter:
-    lower: float
-    upper: float
-    start: float
-    bounds_source: str
 
 
 THESIS: dict[str, Setting] = {
@@ -72,6 +64,20 @@ THESIS: dict[str, Setting] = {
         790.0, "model 1 only (unused by model 0): the sticking value chosen for Table 5.1"
     ),
     "steering.fsc": Setting(0.452, "Table 5.1 break-away friction torque of the column"),
+    # the assist as the thesis's model has it: eq. 5.1's B (theta_sw - theta_p), static
+    "steering.B": Setting(
+        507.6,
+        "Table 5.1's 3.67 N-m/rad read as printed, a pinion torque: 3.67 / r_p on the rack (3 % of the bar)",
+    ),
+    "steering.assist_time_constant": Setting(0.0, "eq. 5.1: the boost acts without a lag"),
+    # eq. 5.6 reads the tie-rod force as the thesis's Simulink had it: a raw signal with its bias
+    "steering.fn_force_measure": Setting(
+        1, "Ch. 5: the steering's input is 'the tie rod force amplitude vs. time', read with its bias"
+    ),
+    "steering.fn_force_bias": Setting(
+        -22.24,
+        "Ch. 4: the tie-rod force's bias of 'a few lbs' (truncated dimensions); -5 lbf in Figs. 6.6, 7.6",
+    ),
 }
 
 F150: dict[str, Setting] = {
@@ -81,13 +87,13 @@ F150: dict[str, Setting] = {
         0.028, "App. D: weights hammered onto the rim; a clip-on weight sits at the 18 in rim flange, RH"
     ),
     "tire.C_alpha": Setting(
-        60000.0, "calibrated in [60, 90] kN/rad (P275/65R18 at 6.5 kN, literature); ended on its lower bound"
+        60000.0, "the low end of 60-90 kN/rad for a P275/65R18 at 6.5 kN (literature); not fitted"
     ),
     # suspension: wheel assembly on the knuckle (unit default); toe path stiffness
     "suspension.Ktr": Setting(
-        1.54e6,
-        "calibrated in [0.65, 2.2] MN/m: Table 4.2 to the K&C toe compliance 0.0031 deg/N.m (Fig. 5.10); "
-        "the model then gives 0.0037 deg/N.m",
+        1.53e6,
+        "identified on the K&C aligning-moment compliance, 0.0031 deg/N.m (Fig. 5.10), with the assist on"
+        " and both wheels loaded (Table 4.2: 650 kN/m gives 0.0059)",
     ),
     # steering: stick-slip column friction, K&C column of Table 5.1
     "steering.friction_model": Setting(
@@ -97,13 +103,17 @@ F150: dict[str, Setting] = {
     "steering.Cb2": Setting(0.89, "Table 5.1, K&C test: column bearing damping 0.89 N.m.s/rad"),
     "steering.r_p": Setting(0.007856, "Table 5.1, K&C test: rack travel 49.36 mm per pinion turn / 2 pi"),
     "steering.Kmesh2": Setting(
-        654.0, "column sticking stiffness identified from eq. 5.6 (Fig. 5.4 shaker tests) with the K&C values"
+        742.7, "identified on eq. 5.6 (the shaker tests, Fig. 5.4) with the assist: RMS ln 0.044"
     ),
-    "steering.fsc": Setting(
-        0.50, "calibrated in [0.452, 2.0] N.m: Table 5.1's break-away to a stiff column's SW friction"
+    "steering.fsc": Setting(0.2938, "identified on eq. 5.6 with the assist, with Kmesh2"),
+    # the hydraulic assist: identified on the road (the steering alone under Fig. 7.5's tie-rod force
+    # gives Fig. 7.1's SW acceleration)
+    "steering.B": Setting(
+        31660.0, "boost ratio N = 2.30 (B = N Ktbar / r_p) fitted on the road: RMS ln 0.11 on the 4 speeds"
     ),
-    # steering.Kb2 was calibrated in [2, 88.42] N.m/rad (Table 5.1 ADAMS / K&C columns) and ended at 2.0,
-    # the unit default, so it is not listed
+    "steering.assist_time_constant": Setting(
+        0.005, "held: the middle of the estimated 1-20 ms (0 ms gives N = 2.08, 10 ms N = 2.86)"
+    ),
 }
 
 PARAMETER_SETS: dict[str, dict[str, Setting]] = {"thesis": THESIS, "f150": F150}
@@ -111,50 +121,45 @@ PARAMETER_SETS: dict[str, dict[str, Setting]] = {"thesis": THESIS, "f150": F150}
 #: Which tire parameter ``--imbalance-g`` sets in each parameter set (where the set puts its imbalance).
 IMBALANCE_PARAMETER: dict[str, str] = {"thesis": "tire.imbalance_mass", "f150": "tire.counterbalance_mass"}
 
-#: The calibration of f150 (DESIGN sec. 9, issue 11): at most four bounded parameters fitted to the
-#: measured first-order SW acceleration at 28 g (ssp/measured_28g_fig7_1.csv) by
-#: ``scipy.optimize.least_squares`` on ln(model / measured) at 65, 70, 75, 80 mph, parameters scaled to
-#: [0, 1] within their bounds. The tie-rod force is not fitted (held-out check).
-CALIBRATION: dict[str, object] = {
+#: How the f150 set's identified values were found (``nibble calibrate --parameter-set f150`` repeats
+#: it: nibble.studies.identification). Each truck test fixes what it measures; the 28 g road runs'
+#: response of the integrated corner is fitted to nothing and stays a prediction.
+IDENTIFICATION: dict[str, object] = {
     "parameter_set": "f150",
-    "target": "ssp/measured_28g_fig7_1.csv",
-    "imbalance_g": 28.0,
-    "speeds_mph": (65.0, 70.0, 75.0, 80.0),
-    "residual": "ln(sw_acc_model / sw_acc_measured), first order, steady state (last half of the run)",
-    "duration_s": 5.0,
-    "step_s": 1e-3,
-    "method": "scipy.optimize.least_squares, bounds (0, 1) on scaled parameters, diff_step 0.1, "
-    "xtol = ftol = 2e-3, at most 36 evaluations; all other values as F150",
-    # the same, as options of nibble.studies.calibrate (nibble calibrate --parameter-set f150)
-    "least_squares": {"diff_step": 0.1, "tolerance": 2e-3, "max_nfev": 36},
-    "parameters": {
-        "suspension.Ktr": CalibratedParameter(
-            6.5e5, 2.2e6, 1.04e6, "Table 4.2 (650 kN/m) to the K&C aligning-moment compliance (Fig. 5.10)"
-        ),
-        "tire.C_alpha": CalibratedParameter(6.0e4, 9.0e4, 6.2e4, "P275/65R18 at 6.5 kN, literature"),
-        "steering.Kb2": CalibratedParameter(2.0, 88.42, 45.0, "Table 5.1: ADAMS and K&C columns"),
-        "steering.fsc": CalibratedParameter(
-            0.452, 2.0, 0.6, "Table 5.1 break-away; 2 N.m is a stiff column's SW friction torque"
-        ),
+    "tests": {
+        "road": "the steering alone driven at the wheel order by Fig. 7.5's tie-rod force must give Fig."
+        " 7.1's SW acceleration: one unknown, the boost ratio N (B = N Ktbar / r_p), on 4 speeds",
+        "shaker": "eq. 5.6 over 5-30 lbf (Fig. 5.4), at the assist of each trial N: Kmesh2 and fsc",
+        "kc": "Fig. 5.10's 0.0031 deg/N.m, assist on, both wheels: Ktr",
+    },
+    "held": {
+        "steering.assist_time_constant": "5 ms, the middle of 1-20 ms on a log scale (the road data cannot"
+        " tell the lag from N: 0 ms gives N 2.08, 10 ms N 2.86)",
+        "tire.C_alpha": "60 kN/rad, the low end of the literature's 60-90 kN/rad; not fitted",
+        "steering.Kb2": "2 N.m/rad, Table 5.1 (ADAMS column)",
     },
     "result": {
-        "suspension.Ktr": 1.5356e6,
-        "tire.C_alpha": 6.0002e4,
-        "steering.Kb2": 2.0009,
-        "steering.fsc": 0.4986,
-        "rms_ln_sw": 0.062,
-        "evaluations": 36,
+        "boost_ratio": 2.297,
+        "steering.B": 31660.0,
+        "steering.Kmesh2": 742.66,
+        "steering.fsc": 0.2938,
+        "suspension.Ktr": 1.5301e6,
+        "road_rms_ln": 0.112,
+        "eq56_rms_ln": 0.044,
+        "leave_one_speed_out_worst_ln": 0.190,
+        "kc_deg_per_nm": 0.00310,
     },
 }
 
 
-#: Investigated and not adopted (PHYSICS_NOTES.md, round 2): the right-hand corner on the rack
-#: (``steering.opposite_corner``, the left corner's mirror reduced to its toe), with the same four
-#: parameters re-calibrated and the right corner tied to the left. It is in the truck (App. D: tested
-#: fully assembled), but it lowers the tie-rod force further (RMS ln 1.34 against 1.19) and fits the
-#: SW acceleration worse (0.101 against 0.062); inside the steering unit it needs the vehicle speed,
-#: which the steering contract does not carry (here a fixed 70 mph); and the corner belongs in the
-#: SSP as a second corner rather than hidden in the steering unit. Kept for studies: ``--set``.
+#: Investigated and not adopted, on the set as it was before the assist (docs/DECISIONS.md): the
+#: right-hand corner on the rack (``steering.opposite_corner``, the left corner's mirror reduced to
+#: its toe), with four parameters re-calibrated and the right corner tied to the left. It is in the
+#: truck (App. D: tested fully assembled), but it lowered the tie-rod force further (RMS ln 1.34
+#: against 1.19) and fitted the SW acceleration worse (0.101 against 0.062); inside the steering
+#: unit it needs the vehicle speed, which the steering contract does not carry (here a fixed 70
+#: mph); and the corner belongs in the SSP as a second corner rather than hidden in the steering
+#: unit. Kept for studies: ``--set``.
 RIGHT_CORNER_TRIAL: dict[str, object] = {
     "settings": {
         "steering.opposite_corner": True,
