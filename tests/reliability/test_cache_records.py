@@ -9,8 +9,6 @@ import csv
 import json
 import os
 import shutil
-import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -29,10 +27,10 @@ def _speeds(n: int) -> str:
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory) -> Path:
     """A sweep's folder with one cached record per kind of damage, computed once for the module."""
+    from nibble.cli import main
+
     out = tmp_path_factory.mktemp("reference") / "sweep"
-    env = {**os.environ, "PYTHONPATH": str(REPO), "MPLBACKEND": "Agg"}
-    command = [sys.executable, "-m", "nibble.cli", "sweep", "--speeds-mph", _speeds(len(CORRUPTIONS)), *SWEEP]
-    subprocess.run([*command, "--out", str(out)], check=True, env=env, capture_output=True)
+    assert main(["sweep", "--speeds-mph", _speeds(len(CORRUPTIONS)), *SWEEP, "--out", str(out)]) == 0
     return out
 
 
@@ -118,7 +116,9 @@ CORRUPTIONS: dict[str, tuple[Callable[[Path, Path], object], str | None]] = {
 }
 
 
-def test_every_bad_record_is_recomputed_with_a_warning_naming_it_and_never_used(cli, reference, tmp_path):
+def test_every_bad_record_is_recomputed_with_a_warning_naming_it_and_never_used(
+    nibble_main, reference, tmp_path
+):
     """One record per kind of damage, all in one sweep; each is checked on its own."""
     out, records = _copy(reference, tmp_path)
     expected_rows = _table(out)
@@ -131,7 +131,7 @@ def test_every_bad_record_is_recomputed_with_a_warning_naming_it_and_never_used(
         phrases[kind] = (bad, phrase)
     log = out / "cache" / "computed.log"
     before = len(log.read_text().splitlines())
-    done = cli("sweep", "--speeds-mph", _speeds(len(CORRUPTIONS)), *SWEEP, "--out", out)
+    done = nibble_main("sweep", "--speeds-mph", _speeds(len(CORRUPTIONS)), *SWEEP, "--out", out)
     assert done.returncode == 0, done.output
     assert "Traceback" not in done.stderr
     computed = [line.split()[0] for line in log.read_text().splitlines()[before:]]
@@ -152,29 +152,29 @@ def test_every_bad_record_is_recomputed_with_a_warning_naming_it_and_never_used(
         for column in ("speed_mph", "sw_acc_deg_s2", "tie_rod_force_lbf", "complete"):
             assert float(row[column]) == pytest.approx(float(expected[column]), rel=1e-9), column
     folder.rmdir()
-    again = cli("sweep", "--speeds-mph", _speeds(len(CORRUPTIONS)), *SWEEP, "--out", out)
+    again = nibble_main("sweep", "--speeds-mph", _speeds(len(CORRUPTIONS)), *SWEEP, "--out", out)
     assert again.returncode == 0 and "warning" not in again.stderr, again.stderr  # all sound again
     assert "15 cached" in again.stdout, again.stdout
 
 
-def test_a_cache_that_cannot_be_written_warns_and_the_sweep_goes_on(cli, tmp_path):
+def test_a_cache_that_cannot_be_written_warns_and_the_sweep_goes_on(nibble_main, tmp_path):
     out = tmp_path / "sweep"
     out.mkdir()
     (out / "cache").write_text("a file where the cache folder goes")
-    done = cli("sweep", "--speeds-mph", "70", *SWEEP, "--out", out)
+    done = nibble_main("sweep", "--speeds-mph", "70", *SWEEP, "--out", out)
     assert done.returncode == 0, done.output
     assert "cannot store the record" in done.stderr and "the run is not cached" in done.stderr
     assert len(_table(out)) == 1
 
 
-def test_a_computation_log_that_cannot_be_appended_to_is_no_reason_to_fail(cli, reference, tmp_path):
+def test_a_computation_log_that_cannot_be_appended_to_is_no_reason_to_fail(nibble_main, reference, tmp_path):
     out, records = _copy(reference, tmp_path)
     log = out / "cache" / "computed.log"
     log.unlink()
     log.mkdir()
     first = next(iter(records.values()))
     first.write_text("{")
-    done = cli("sweep", "--speeds-mph", "60", *SWEEP, "--out", out)
+    done = nibble_main("sweep", "--speeds-mph", "60", *SWEEP, "--out", out)
     assert done.returncode == 0, done.output
     assert "cannot log the computation" in done.stderr and "Traceback" not in done.stderr
     assert len(_table(out)) == 1

@@ -66,9 +66,9 @@ def _refused(done, *phrases: str) -> None:
 
 
 @pytest.mark.parametrize(("arguments", "message"), BAD_OPTIONS, ids=[" ".join(a) for a, _ in BAD_OPTIONS])
-def test_a_bad_numeric_option_is_refused_naming_it_and_its_limits(cli, tmp_path, arguments, message):
+def test_a_bad_numeric_option_is_refused_naming_it_and_its_limits(nibble_main, tmp_path, arguments, message):
     out = tmp_path / "out"
-    done = cli(*arguments, "--out", out)
+    done = nibble_main(*arguments, "--out", out)
     _refused(done, f"nibble {arguments[0]}: error: argument ", message)
     assert not out.exists()  # refused before anything ran
 
@@ -93,16 +93,20 @@ def test_a_bad_numeric_option_is_refused_naming_it_and_its_limits(cli, tmp_path,
     ],
 )
 def test_a_parameter_outside_its_declared_range_is_bad_input_without_step_advice(
-    cli, tmp_path, setting, message
+    nibble_main, tmp_path, setting, message
 ):
-    done = cli("run", "--set", setting, "--duration", "0.05", "--out", tmp_path / "run.csv")
+    done = nibble_main("run", "--set", setting, "--duration", "0.05", "--out", tmp_path / "run.csv")
     _refused(done, message)
 
 
-def test_calibration_bounds_that_leave_a_parameters_declared_range_are_refused_before_any_run(cli, tmp_path):
+def test_calibration_bounds_that_leave_a_parameters_declared_range_are_refused_before_any_run(
+    nibble_main, tmp_path
+):
     """A factor of 1e-9 on the friction stiffness would scale Kmesh2 below what the steering takes."""
     out = tmp_path / "calibration"
-    done = cli("calibrate", "--bounds", "1e-9:10", "--workers", "0", "--duration", "0.1", "--out", out)
+    done = nibble_main(
+        "calibrate", "--bounds", "1e-9:10", "--workers", "0", "--duration", "0.1", "--out", out
+    )
     _refused(
         done,
         "the calibration bound 1e-09 of friction_stiffness: steering.Kmesh2 = ",
@@ -119,13 +123,15 @@ def test_calibration_bounds_that_leave_a_parameters_declared_range_are_refused_b
         (["--bounds", "1e-9:10"], "the calibration bound 1e-09 of friction_stiffness"),
     ],
 )
-def test_a_refused_calibration_keeps_the_earlier_fit(cli, tmp_path, arguments, message):
+def test_a_refused_calibration_keeps_the_earlier_fit(nibble_main, tmp_path, arguments, message):
     out = tmp_path / "calibration"
     out.mkdir()
     earlier = {name: f"earlier fit {name}" for name in ("calibration.json", "calibration.md")}
     for name, text in earlier.items():
         (out / name).write_text(text)
-    done = cli("calibrate", *arguments, "--workers", "0", "--duration", "0.1", "--out", out, cwd=tmp_path)
+    done = nibble_main(
+        "calibrate", *arguments, "--workers", "0", "--duration", "0.1", "--out", out, cwd=tmp_path
+    )
     _refused(done, message)
     assert {name: (out / name).read_text() for name in earlier} == earlier
 
@@ -192,19 +198,21 @@ def _just_outside(kind: str, value: float, bound: str) -> float:
 
 
 @pytest.mark.slow
-def test_each_units_declared_limits_are_what_it_enforces(cli, tmp_path, build):
+def test_each_units_declared_limits_are_what_it_enforces(nibble_main, tmp_path, build):
     bare = _without_declared_limits(build, tmp_path, "bare")
     declared = {(c, n, b): _declared(build, c, n, b) for c, n, b in SAMPLE}
     # every bound at once (an Integer at its lower one): accepted by the units, the run goes through
     at_bounds = {f"{c}.{n}": v for (c, n, b), (kind, v) in declared.items() if kind == "Real" or b == "min"}
     flags = [x for key, value in at_bounds.items() for x in ("--set", f"{key}={value!r}")]
-    done = cli("run", "--system", bare, *flags, "--duration", "0.004", "--out", tmp_path / "inside.csv")
+    done = nibble_main(
+        "run", "--system", bare, *flags, "--duration", "0.004", "--out", tmp_path / "inside.csv"
+    )
     assert done.returncode == 0 and "is invalid" not in done.output, done.output
     # each bound crossed by the least step there is: refused by the unit, naming it and the bound
     for (component, name, bound), (kind, value) in declared.items():
         outside = _just_outside(kind, value, bound)
         setting = f"{component}.{name}={outside!r}"
-        done = cli(
+        done = nibble_main(
             "run", "--system", bare, "--set", setting, "--duration", "0.004", "--out", tmp_path / "out.csv"
         )
         assert done.returncode == 2, (setting, done.output)
@@ -215,7 +223,7 @@ def test_each_units_declared_limits_are_what_it_enforces(cli, tmp_path, build):
         assert done.stderr.count(refusal) == 1  # the FMU's log line once
 
 
-def test_a_unit_refusing_a_step_is_shown_once_and_the_run_fails(cli, tmp_path, build):
+def test_a_unit_refusing_a_step_is_shown_once_and_the_run_fails(nibble_main, tmp_path, build):
     """At a 50 ms step the coupling goes unstable; without the SSD's force ranges (which would stop
     it as diverged) and the declared input limits (which the master would check), the suspension
     refuses the step that would take its linkage beyond its physical range: one FMU log line, the
@@ -223,7 +231,7 @@ def test_a_unit_refusing_a_step_is_shown_once_and_the_run_fails(cli, tmp_path, b
     bare = _without_declared_limits(build, tmp_path, "bare")
     ssp = edited_ssp(bare, tmp_path, lambda ssd: re.sub(r"\s*<nibble:Range [^>]*/>", "", ssd), "no-ranges")
     out = tmp_path / "run.csv"
-    done = cli("run", "--system", ssp, "--step", "0.05", "--duration", "2", "--out", out)
+    done = nibble_main("run", "--system", ssp, "--step", "0.05", "--duration", "2", "--out", out)
     assert done.returncode == 1, done.output
     assert "component 'suspension': fmi2DoStep returned fmi2Discard at t = " in done.stderr
     lines = [line for line in done.output.splitlines() if "outside its physical range [" in line]
@@ -232,15 +240,15 @@ def test_a_unit_refusing_a_step_is_shown_once_and_the_run_fails(cli, tmp_path, b
 
 
 @pytest.mark.parametrize("command", ["run", "sweep"])
-def test_a_run_that_diverges_exits_with_1_and_says_so(cli, tmp_path, command):
+def test_a_run_that_diverges_exits_with_1_and_says_so(nibble_main, tmp_path, command):
     common = ["--step", "0.05", "--duration", "2"]
     if command == "run":
         out = tmp_path / "run.csv"
-        done = cli("run", *common, "--out", out)
+        done = nibble_main("run", *common, "--out", out)
         assert csv_status(out).startswith("diverged")
     else:
         grid = ["--speeds-mph", "75", "--imbalances-g", "28", "--runup", "none", "--workers", "0"]
-        done = cli("sweep", *grid, *common, "--out", tmp_path / "sweep")
+        done = nibble_main("sweep", *grid, *common, "--out", tmp_path / "sweep")
         assert "1 failed or diverged" in done.stdout
     assert done.returncode == 1, done.output
     assert "Traceback" not in done.output

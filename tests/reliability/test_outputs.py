@@ -46,7 +46,7 @@ def _rows(path: Path) -> int:
         ("plot path is a directory", "the plot of --out"),
     ],
 )
-def test_a_bad_output_path_is_refused_before_anything_runs(cli, front_corner, tmp_path, case, phrase):
+def test_a_bad_output_path_is_refused_before_anything_runs(nibble_main, front_corner, tmp_path, case, phrase):
     system: Path = front_corner
     out = tmp_path / "run.csv"
     if case == "directory":
@@ -66,7 +66,7 @@ def test_a_bad_output_path_is_refused_before_anything_runs(cli, front_corner, tm
     else:
         (tmp_path / "run.png").mkdir()
     before = hashlib.sha256(system.read_bytes()).hexdigest() if system.is_file() else None
-    done = cli("run", "--system", system, "--duration", "0.2", "--plot", "--out", out)
+    done = nibble_main("run", "--system", system, "--duration", "0.2", "--plot", "--out", out)
     assert done.returncode == 2, done.output
     assert phrase in done.stderr and "Traceback" not in done.stderr, done.stderr
     if before is not None:
@@ -74,10 +74,10 @@ def test_a_bad_output_path_is_refused_before_anything_runs(cli, front_corner, tm
     assert not (tmp_path / "run.summary.json").exists()
 
 
-def test_a_run_that_diverges_leaves_no_earlier_summary_or_plot_and_says_so_in_the_csv(cli, tmp_path):
+def test_a_run_that_diverges_leaves_no_earlier_summary_or_plot_and_says_so_in_the_csv(nibble_main, tmp_path):
     out = tmp_path / "run.csv"
     csv_path, sidecar, summary_path, plot = _stale_outputs(out)
-    done = cli("run", "--step", "0.03", "--duration", "0.6", "--plot", "--out", out)
+    done = nibble_main("run", "--step", "0.03", "--duration", "0.6", "--plot", "--out", out)
     assert done.returncode == 1, done.output
     assert not summary_path.exists() and not plot.exists()
     assert csv_status(csv_path).startswith("diverged:")
@@ -107,13 +107,15 @@ def _snapshot(folder: Path) -> dict[str, tuple[str, int]]:
     ids=["step", "NaN --set", "refused initialization", "unknown parameter", "unknown set", "unknown signal",
          "interval"],
 )  # fmt: skip
-def test_a_refused_run_changes_no_file(cli, tmp_path, arguments, phrase):
+def test_a_refused_run_changes_no_file(nibble_main, tmp_path, arguments, phrase):
     """Every check comes before an earlier run's outputs are touched, whatever is refused."""
     out = tmp_path / "results" / "run.csv"
     out.parent.mkdir()
     _stale_outputs(out)
     before = _snapshot(tmp_path)
-    done = cli("run", "--duration", "0.2", *arguments, "--plot", "--out", out)  # the last --duration counts
+    done = nibble_main(
+        "run", "--duration", "0.2", *arguments, "--plot", "--out", out
+    )  # the last --duration counts
     assert done.returncode == 2, done.output
     assert phrase in done.stderr and "Traceback" not in done.stderr, done.stderr
     assert _snapshot(tmp_path) == before
@@ -157,7 +159,7 @@ def test_a_streamed_run_keeps_no_rows_in_memory(front_corner, tmp_path):
 
 
 def test_a_second_run_on_a_held_output_is_refused_at_once_and_the_first_completes_intact(
-    start, cli, tmp_path
+    start, nibble_main, tmp_path
 ):
     """The first run is held up (SIGSTOP) once it holds its output, so the second surely comes
     while it runs; it then completes."""
@@ -167,7 +169,7 @@ def test_a_second_run_on_a_held_output_is_refused_at_once_and_the_first_complete
     wait_for(lambda: lock.exists() and lock.read_text().strip(), what="the first run's lock")
     first.signal(signal.SIGSTOP)
     try:
-        second = cli("run", "--duration", "0.2", "--out", out)
+        second = nibble_main("run", "--duration", "0.2", "--out", out)
     finally:
         first.signal(signal.SIGCONT)
     assert second.returncode == 2, second.output

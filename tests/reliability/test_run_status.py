@@ -23,9 +23,9 @@ def _coupling_error_printed(stdout: str) -> float:
     return float(match.group(1)) / 100.0
 
 
-def test_the_default_step_is_complete_and_says_its_coupling_error(cli, tmp_path):
+def test_the_default_step_is_complete_and_says_its_coupling_error(nibble_main, tmp_path):
     out = tmp_path / "run.csv"
-    done = cli("run", "--duration", "0.2", "--out", out)
+    done = nibble_main("run", "--duration", "0.2", "--out", out)
     assert done.returncode == 0, done.output
     assert "status                  complete" in done.stdout
     error = _coupling_error_printed(done.stdout)
@@ -37,11 +37,11 @@ def test_the_default_step_is_complete_and_says_its_coupling_error(cli, tmp_path)
 
 
 @pytest.mark.parametrize("step", ["0.004", "0.01", "0.02"])
-def test_a_coarse_step_is_inaccurate_with_the_reason_and_the_figure(cli, tmp_path, step):
+def test_a_coarse_step_is_inaccurate_with_the_reason_and_the_figure(nibble_main, tmp_path, step):
     """At 10 and 20 ms the old monitor judged nothing (fewer than 200 steps) and said complete,
     with tie-rod forces 35-50 % off."""
     out = tmp_path / "run.csv"
-    done = cli("run", "--step", step, "--duration", "0.3", "--out", out)
+    done = nibble_main("run", "--step", step, "--duration", "0.3", "--out", out)
     assert done.returncode == 0, done.output
     error = _coupling_error_printed(done.stdout)
     assert error > 0.05
@@ -60,9 +60,9 @@ def test_a_coarse_step_is_inaccurate_with_the_reason_and_the_figure(cli, tmp_pat
         ["--parameter-set", "thesis", "--step", "0.004", "--duration", "1.0"],  # the thesis's 4 ms
     ],
 )
-def test_a_run_that_goes_unstable_is_never_complete(cli, tmp_path, arguments):
+def test_a_run_that_goes_unstable_is_never_complete(nibble_main, tmp_path, arguments):
     out = tmp_path / "run.csv"
-    done = cli("run", *arguments, "--out", out)
+    done = nibble_main("run", *arguments, "--out", out)
     status = csv_status(out)
     assert not status.startswith("complete"), status
     if done.returncode == 1:
@@ -74,11 +74,11 @@ def test_a_run_that_goes_unstable_is_never_complete(cli, tmp_path, arguments):
         assert summary(tmp_path / "run.summary.json")["status"] == "inaccurate"
 
 
-def test_forces_outside_their_physical_range_make_the_run_inaccurate(cli, tmp_path):
+def test_forces_outside_their_physical_range_make_the_run_inaccurate(nibble_main, tmp_path):
     """900 g at 200 mph lifts the tire off the road (Fz_hub < 0) and needs more friction than the
     load gives (|Fx_hub| > Fz_static)."""
     out = tmp_path / "run.csv"
-    done = cli("run", "--speed-mph", "200", "--imbalance-g", "900", "--duration", "0.3", "--out", out)
+    done = nibble_main("run", "--speed-mph", "200", "--imbalance-g", "900", "--duration", "0.3", "--out", out)
     assert done.returncode == 0, done.output
     reason = summary(tmp_path / "run.summary.json")["reason"]
     assert "tire.Fz_hub reached" in reason and "outside its physical range [0, 13000]" in reason
@@ -86,20 +86,20 @@ def test_forces_outside_their_physical_range_make_the_run_inaccurate(cli, tmp_pa
     assert csv_status(out).startswith("inaccurate:")
 
 
-def test_a_run_too_short_to_judge_is_not_complete(cli, tmp_path):
+def test_a_run_too_short_to_judge_is_not_complete(nibble_main, tmp_path):
     """0.02 s: the second half holds no whole oscillation of the wheel order."""
     out = tmp_path / "run.csv"
-    done = cli("run", "--duration", "0.02", "--out", out)
+    done = nibble_main("run", "--duration", "0.02", "--out", out)
     assert done.returncode == 0, done.output
     status = csv_status(out)
     assert status.startswith("inaccurate:") and "too short to estimate the coupling error" in status
     assert summary(tmp_path / "run.summary.json")["coupling_error"] is None
 
 
-def test_a_sweep_reports_each_run_with_its_own_status_and_coupling_error(cli, tmp_path):
+def test_a_sweep_reports_each_run_with_its_own_status_and_coupling_error(nibble_main, tmp_path):
     out = tmp_path / "sweep"
     common = ["--imbalances-g", "28", "--duration", "0.3", "--runup", "none", "--workers", "0"]
-    done = cli("sweep", "--speeds-mph", "70", "--step", "0.004", *common, "--out", out)
+    done = nibble_main("sweep", "--speeds-mph", "70", "--step", "0.004", *common, "--out", out)
     assert done.returncode == 0, done.output
     assert "1 inaccurate" in done.stdout
     with open(out / "sweep_table.csv") as f:

@@ -61,10 +61,12 @@ def _serving(kind: str) -> Iterator[int]:
     ("kind", "phrase"),
     [("nobody", "nobody answers"), ("http", "not a Dask scheduler"), ("silent", "sends no Dask handshake")],
 )
-def test_a_sweep_on_an_address_without_a_scheduler_says_so_in_one_line(cli, tmp_path, kind, phrase):
+def test_a_sweep_on_an_address_without_a_scheduler_says_so_in_one_line(nibble_main, tmp_path, kind, phrase):
     with _serving(kind) as port:
         started = time.monotonic()
-        done = cli("sweep", "--scheduler", f"tcp://127.0.0.1:{port}", *SWEEP, "--out", tmp_path / "sweep")
+        done = nibble_main(
+            "sweep", "--scheduler", f"tcp://127.0.0.1:{port}", *SWEEP, "--out", tmp_path / "sweep"
+        )
         took = time.monotonic() - started
     assert done.returncode == 2, done.output
     assert phrase in done.stderr and "Traceback" not in done.stderr, done.stderr

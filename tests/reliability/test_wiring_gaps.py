@@ -49,23 +49,23 @@ def _assert_refused_naming(done, out: Path, *names: str) -> None:
     assert not out.exists()
 
 
-def test_an_input_whose_connection_is_missing_is_refused_with_its_name(cli, front_corner, tmp_path):
+def test_an_input_whose_connection_is_missing_is_refused_with_its_name(nibble_main, front_corner, tmp_path):
     ssp = _ssp_without(front_corner, tmp_path, ("suspension.toe", "tire.toe"))
     out = tmp_path / "run.csv"
-    done = cli("run", "--system", ssp, "--duration", "0.2", "--out", out)
+    done = nibble_main("run", "--system", ssp, "--duration", "0.2", "--out", out)
     _assert_refused_naming(done, out, "tire.toe")
 
 
-def test_every_unset_input_is_named_at_once(cli, front_corner, tmp_path):
+def test_every_unset_input_is_named_at_once(nibble_main, front_corner, tmp_path):
     ssp = _ssp_without(
         front_corner, tmp_path, ("suspension.toe", "tire.toe"), ("steering.vy_rack", "suspension.vy_rack")
     )
     out = tmp_path / "run.csv"
-    done = cli("run", "--system", ssp, "--duration", "0.2", "--out", out)
+    done = nibble_main("run", "--system", ssp, "--duration", "0.2", "--out", out)
     _assert_refused_naming(done, out, "tire.toe", "suspension.vy_rack")
 
 
-def test_an_fmu_input_the_ssd_does_not_even_declare_is_refused(cli, front_corner, tmp_path):
+def test_an_fmu_input_the_ssd_does_not_even_declare_is_refused(nibble_main, front_corner, tmp_path):
     """The SSD leaves out the tire's vy_contact connector and its connection: the FMU still has
     the input, which would silently keep its start value."""
 
@@ -78,37 +78,39 @@ def test_an_fmu_input_the_ssd_does_not_even_declare_is_refused(cli, front_corner
 
     ssp = edited_ssp(front_corner, tmp_path, edit, name="undeclared")
     out = tmp_path / "run.csv"
-    done = cli("run", "--system", ssp, "--duration", "0.2", "--out", out)
+    done = nibble_main("run", "--system", ssp, "--duration", "0.2", "--out", out)
     _assert_refused_naming(done, out, "tire.vy_contact")
 
 
 def test_the_speed_no_connection_drives_is_given_by_the_command_not_left_to_the_fmu(
-    cli, front_corner, tmp_path
+    nibble_main, front_corner, tmp_path
 ):
     """Without the parameter sets' tire.speed, `nibble run` gives it (--speed-mph, default 75):
     the value used is the one the command says, not the FMU's start value."""
     ssp = edited_members(front_corner, tmp_path, dict.fromkeys(SPEED_SETS, _without_speed), "no-speed")
     out = tmp_path / "run.csv"
-    done = cli("run", "--system", ssp, "--duration", "0.2", "--speed-mph", "60", "--out", out)
+    done = nibble_main("run", "--system", ssp, "--duration", "0.2", "--speed-mph", "60", "--out", out)
     assert done.returncode == 0, done.output
     assert "60 mph" in done.stdout
     assert summary(tmp_path / "run.summary.json")["wheel_order_hz"] < 12.0  # 75 mph would be ~14 Hz
 
 
-def test_the_explicit_option_runs_with_the_gap_and_a_value_closes_it(cli, front_corner, tmp_path):
+def test_the_explicit_option_runs_with_the_gap_and_a_value_closes_it(nibble_main, front_corner, tmp_path):
     ssp = _ssp_without(front_corner, tmp_path, ("suspension.toe", "tire.toe"))
     out = tmp_path / "run.csv"
-    done = cli("run", "--system", ssp, "--duration", "0.2", "--allow-unconnected-inputs", "--out", out)
+    done = nibble_main(
+        "run", "--system", ssp, "--duration", "0.2", "--allow-unconnected-inputs", "--out", out
+    )
     assert done.returncode == 0, done.output
     assert csv_status(out).split(":")[0] in ("complete", "inaccurate")  # it ran to its stop time
-    done = cli("run", "--system", ssp, "--duration", "0.2", "--set", "tire.toe=0", "--out", out)
+    done = nibble_main("run", "--system", ssp, "--duration", "0.2", "--set", "tire.toe=0", "--out", out)
     assert done.returncode == 0, done.output
 
 
-def test_a_sweep_with_a_gap_stops_naming_it_and_caches_no_failed_run(cli, front_corner, tmp_path):
+def test_a_sweep_with_a_gap_stops_naming_it_and_caches_no_failed_run(nibble_main, front_corner, tmp_path):
     ssp = _ssp_without(front_corner, tmp_path, ("suspension.toe", "tire.toe"))
     out = tmp_path / "sweep"
-    done = cli(
+    done = nibble_main(
         "sweep", "--ssp", ssp, "--speeds-mph", "70,75", "--imbalances-g", "28", "--duration", "0.2",
         "--runup", "none", "--workers", "0", "--out", out,
     )  # fmt: skip
