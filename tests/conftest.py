@@ -6,10 +6,12 @@ import fcntl
 import os
 import subprocess
 import sys
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from cli_support import Completed
 from hypothesis import settings
 
 from fmus.build_stamp import stamp_is_current
@@ -79,6 +81,34 @@ def front_corner_archive() -> Path:
     from nibble.system import SYSTEM_NAME
 
     return ensure_built() / f"{SYSTEM_NAME}.ssp"
+
+
+@pytest.fixture
+def nibble_main(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capfd: pytest.CaptureFixture) -> Callable:
+    """``nibble_main("run", "--duration", "0.2")``: ``nibble.cli.main`` called in this process,
+    from ``tmp_path`` (or ``cwd``), with an empty temporary folder of its own
+    (``Completed.tmpdir``: what the command leaves there) and its exit status, standard output and
+    error (captured at the file descriptors: an FMU's own writes included). A refusal of the
+    option parser (SystemExit) is its exit status, as for the command."""
+    from nibble.cli import main
+
+    tmpdir = tmp_path / "tmpdir"
+    tmpdir.mkdir()
+    monkeypatch.setenv("TMPDIR", str(tmpdir))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmpdir))  # gettempdir() caches it at first use
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+
+    def run(*args: object, cwd: Path | None = None) -> Completed:
+        monkeypatch.chdir(cwd or tmp_path)
+        capfd.readouterr()  # what came before is not this command's
+        try:
+            code = main([str(arg) for arg in args])
+        except SystemExit as exit:
+            code = exit.code if isinstance(exit.code, int) else 1
+        stdout, stderr = capfd.readouterr()
+        return Completed(code, stdout, stderr, tmpdir)
+
+    return run
 
 
 #: Fixtures whose tests get a marker: the nibble command in a child process

@@ -1,40 +1,26 @@
-"""Reliability tests run the ``nibble`` command: ``nibble_main`` calls its ``main([...])`` in this
-process (what a refusal, a status or an output says), ``cli`` and ``start`` start it as a user
-does, a fresh process with its own TMPDIR and no standard input, for what only a process shows
-(signals, its peak RSS, its TMPDIR, a unit that kills it). Helpers build broken or hostile
-variants of the front-corner SSP."""
+"""Reliability tests run the ``nibble`` command: ``nibble_main`` (tests/conftest.py) calls its
+``main([...])`` in this process, for what a refusal, a status or an output says; ``cli`` and
+``start`` start it as a user does, a fresh process with its own TMPDIR and no standard input,
+for what only a process shows (signals, its peak RSS, its TMPDIR, a unit that kills it)."""
 
 from __future__ import annotations
 
 import os
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from cli_support import Completed
 
 REPO = Path(__file__).resolve().parents[2]
 #: Starts a command from a small process of its own and writes its peak RSS (see the script).
 PEAK_RSS = REPO / "nibble" / "bench" / "peak_rss.py"
 SSP = REPO / "dist" / "FrontCorner.ssp"
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
-
-
-@dataclass
-class Completed:
-    returncode: int
-    stdout: str
-    stderr: str
-    tmpdir: Path
-    max_rss_mb: float = 0.0  # peak resident memory of the command's process (see PEAK_RSS)
-
-    @property
-    def output(self) -> str:
-        return self.stdout + self.stderr
 
 
 def _environment(tmpdir: Path) -> dict[str, str]:
@@ -98,34 +84,6 @@ def cli(tmp_path: Path) -> Callable[..., Completed]:
             )
             code = _wait(process, timeout)
         return Completed(code, out.read_text(), err.read_text(), tmpdir, _peak_rss_mb(rss))
-
-    return run
-
-
-@pytest.fixture
-def nibble_main(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capfd: pytest.CaptureFixture) -> Callable:
-    """``nibble_main("run", "--duration", "0.2")``: ``nibble.cli.main`` called in this process,
-    from ``tmp_path`` (or ``cwd``), with an empty temporary folder of its own
-    (``Completed.tmpdir``: what the command leaves there) and its exit status, standard output and
-    error (captured at the file descriptors: an FMU's own writes included). A refusal of the
-    option parser (SystemExit) is its exit status, as for the command."""
-    from nibble.cli import main
-
-    tmpdir = tmp_path / "tmpdir"
-    tmpdir.mkdir()
-    monkeypatch.setenv("TMPDIR", str(tmpdir))
-    monkeypatch.setattr(tempfile, "tempdir", str(tmpdir))  # gettempdir() caches it at first use
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-
-    def run(*args: object, cwd: Path | None = None) -> Completed:
-        monkeypatch.chdir(cwd or tmp_path)
-        capfd.readouterr()  # what came before is not this command's
-        try:
-            code = main([str(arg) for arg in args])
-        except SystemExit as exit:
-            code = exit.code if isinstance(exit.code, int) else 1
-        stdout, stderr = capfd.readouterr()
-        return Completed(code, stdout, stderr, tmpdir)
 
     return run
 

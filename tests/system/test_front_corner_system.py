@@ -3,8 +3,6 @@
 import json
 import math
 import shutil
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -132,30 +130,12 @@ def test_cosimulation_converges_to_the_monolithic_reference(front_corner):
     assert 1.6 < errors[0] / errors[1] < 2.5, errors
 
 
-def test_nibble_run_cli_writes_series_and_summary(front_corner, tmp_path):
+def test_nibble_run_cli_writes_series_and_summary(nibble_main, front_corner, tmp_path):
     out = tmp_path / "case.csv"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "nibble.cli",
-            "run",
-            "--system",
-            str(front_corner),
-            "--duration",
-            "0.4",
-            "--speed-mph",
-            "70",
-            "--imbalance-g",
-            "30",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=REPO,
-    )
+    done = nibble_main(
+        "run", "--system", front_corner, "--duration", "0.4", "--speed-mph", "70", "--imbalance-g", "30",
+        "--out", out, cwd=REPO,
+    )  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert "wheel-order frequency" in done.stdout and "deg/s2" in done.stdout
     summary = json.loads(out.with_suffix(".summary.json").read_text())
@@ -164,14 +144,8 @@ def test_nibble_run_cli_writes_series_and_summary(front_corner, tmp_path):
     assert read_csv(out).time[-1] == pytest.approx(0.4)
 
 
-def test_nibble_run_cli_refuses_a_negative_speed_naming_it(tmp_path):
-    done = subprocess.run(
-        [sys.executable, "-m", "nibble.cli", "run", "--speed-mph", "-5", "--out", str(tmp_path / "x.csv")],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=REPO,
-    )
+def test_nibble_run_cli_refuses_a_negative_speed_naming_it(nibble_main, tmp_path):
+    done = nibble_main("run", "--speed-mph", "-5", "--out", tmp_path / "x.csv", cwd=REPO)
     assert done.returncode == 2
     assert "--speed-mph" in done.stderr and ">= 0" in done.stderr
     assert not (tmp_path / "x.csv").exists()
