@@ -1,10 +1,10 @@
-# Two entry points for users: `make demo` and `make test` (see README). Everything else is a step of those.
+# Two entry points for users: `make demo` and `make test` (see README; `make test-fast`: its quick tier). Everything else is a step of those.
 VENV   ?= .venv
 PYTHON ?= python3
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test build lint bench fuzz clean system-deps
+.PHONY: demo test test-fast build lint bench fuzz clean system-deps
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -37,8 +37,19 @@ system-deps:
 	$(call need,test -x /usr/lib/wine/wine64,wine64,wine64 (the test of the win64 binaries))
 	$(call need,command -v cmake,cmake,cmake (FMPy's rebuild from an FMU's sources/ in the tests))
 
+# The tests (docs/TESTING.md): `make test` runs every one of them, on PYTEST_WORKERS xdist workers
+# in a random order whose seed pytest prints (pytest-randomly); `make test-fast` the in-process tier.
+# The tests of one unit's derivation share a worker (--dist loadgroup, tests/derivations.py).
+PYTEST_WORKERS ?= auto
+PYTEST := $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --dist loadgroup -p randomly
+FAST   := not slow and not interop and not cluster and not subprocess
+
 test: system-deps build lint
-	$(BIN)/python -m pytest
+	$(PYTEST)
+
+# No `build`: the tests rebuild dist/ themselves when its sources changed (tests/conftest.py).
+test-fast: $(STAMP)
+	$(PYTEST) -m "$(FAST)"
 
 bench: build
 	$(BIN)/nibble bench

@@ -18,7 +18,7 @@ from fmus.build_stamp import stamp_is_current
 
 REPO = Path(__file__).resolve().parent.parent
 DIST = REPO / "dist"
-_built = {"checked": False}
+_built = {"checked": False, "building": False}
 
 # No per-example deadline: the machine is shared, and a slow example is not a wrong one.
 settings.register_profile("nibble", deadline=None, print_blob=True)
@@ -42,13 +42,17 @@ def ensure_built() -> Path:
                 os.environ,
                 PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
             )
-            done = subprocess.run(
-                [sys.executable, "-m", "nibble.cli", "build"],
-                cwd=REPO,
-                env=env,
-                capture_output=True,
-                text=True,
-            )
+            _built["building"] = True  # the build's child is not the test's (see pytest_runtest_call)
+            try:
+                done = subprocess.run(
+                    [sys.executable, "-m", "nibble.cli", "build"],
+                    cwd=REPO,
+                    env=env,
+                    capture_output=True,
+                    text=True,
+                )
+            finally:
+                _built["building"] = False
             if done.returncode != 0 or not stamp_is_current(REPO, DIST):
                 pytest.fail(
                     "dist/ is stale (built from other sources than fmus/ and ssp/ hold now) and "
@@ -121,6 +125,32 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
         for fixture in getattr(item, "fixturenames", ()):
             if fixture in MARKER_OF_FIXTURE:
                 item.add_marker(MARKER_OF_FIXTURE[fixture])
+
+
+def _starts_python(args: object) -> bool:
+    argv = [args] if isinstance(args, (str, bytes, os.PathLike)) else list(args)  # type: ignore[call-overload]
+    return sys.executable in map(os.fsdecode, argv)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item: pytest.Item):
+    """A test without the ``subprocess`` marker that starts a Python child (the nibble command, a
+    script, under valgrind or unshare) fails, naming the marker: the tier without it (make
+    test-fast) is then sure to start none. Fixtures (the build, the toy FMUs) may."""
+    if item.get_closest_marker("subprocess") is not None:
+        return (yield)
+    popen_init = subprocess.Popen.__init__
+
+    def guarded(self: subprocess.Popen, args: object, *rest: object, **options: object) -> None:
+        if _starts_python(args) and not _built["building"]:
+            pytest.fail(f"{item.nodeid} starts a Python child process: mark it @pytest.mark.subprocess")
+        popen_init(self, args, *rest, **options)
+
+    subprocess.Popen.__init__ = guarded  # type: ignore[method-assign]
+    try:
+        return (yield)
+    finally:
+        subprocess.Popen.__init__ = popen_init  # type: ignore[method-assign]
 
 
 _exit_status = {"code": 0}

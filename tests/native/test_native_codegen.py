@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import ctypes
-import functools
 import importlib
 import subprocess
 from pathlib import Path
@@ -11,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
+from derivations import c_unit, same_derivation
 
 from fmus.common import c_variables, codegen_c
 from fmus.packaging import native_fmu as build
@@ -18,18 +18,17 @@ from fmus.registry import UNITS
 from master.safety import check_fmu_archive
 from nibble.defaults import REPO
 
-
-@functools.cache
-def _c_unit(package: str) -> codegen_c.CUnit:
-    """The unit's C as its derive.py generates it now (a derivation takes seconds: once)."""
-    return importlib.import_module(f"{package}.derive").c_unit()
+#: The native units, each test of one in the group of the tests that read its derivation.
+NATIVE_UNITS = [
+    pytest.param(u, marks=same_derivation(u.package), id=u.model_identifier) for u in build.native_units()
+]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("unit", build.native_units(), ids=lambda u: u.model_identifier)
+@pytest.mark.parametrize("unit", NATIVE_UNITS)
 def test_generated_c_on_disk_is_a_fresh_derivation(unit):
     """Each unit's derive.py writes its C (c_unit) beside its generated.py."""
-    files = _c_unit(unit.package).files()
+    files = c_unit(unit.package).files()
     assert {p.parent for p in files} == {build.native_dir(unit)}
     for path, text in files.items():
         assert path.read_text() == text, f"{path} is stale: run python -m {unit.package}.derive"
@@ -130,15 +129,15 @@ def _call_c(lib: ctypes.CDLL, function: codegen_c.CFunction, args: list) -> list
     return [list(o) for o in outputs]
 
 
-@pytest.mark.parametrize("unit", build.native_units(), ids=lambda u: u.model_identifier)
+@pytest.mark.parametrize("unit", NATIVE_UNITS)
 def test_every_generated_c_function_equals_its_python_function_bit_for_bit(unit, tmp_path):
     """The C and the Python of each function come from the same Function after the same cse:
     the same bits at random arguments (positive, so that no square root or logarithm fails)."""
     generated = importlib.import_module(f"{unit.package}.generated")
-    c_unit = _c_unit(unit.package)
-    lib = _library(c_unit.directory / f"{c_unit.stem}.c", tmp_path / f"{unit.folder}.so")
+    unit_c = c_unit(unit.package)
+    lib = _library(unit_c.directory / f"{unit_c.stem}.c", tmp_path / f"{unit.folder}.so")
     rng = np.random.default_rng(17)
-    for function in c_unit.functions:
+    for function in unit_c.functions:
         getattr(lib, function.name).restype = None
         for _ in range(20):
             args = [
@@ -207,6 +206,7 @@ def test_nibble_pow2_is_the_c_librarys_pow_of_2(tmp_path):
     assert done.returncode == 0, done.stdout
 
 
+@same_derivation("fmus.steering")
 @pytest.mark.parametrize("friction_model", (0, 1))
 def test_steering_c_with_the_assist_on_equals_the_python_at_random_states(tmp_path, friction_model):
     """A boost ratio of 2 with a 10 ms lag (and one that saturates): the variant's per-call
@@ -214,9 +214,9 @@ def test_steering_c_with_the_assist_on_equals_the_python_at_random_states(tmp_pa
     from fmus.steering import generated as gen
     from fmus.steering.equations import SteeringModel
 
-    c_unit = _c_unit("fmus.steering")
-    lib = _library(c_unit.directory / f"{c_unit.stem}.c", tmp_path / "steering.so")
-    by_name = {f.function.name: f for f in c_unit.functions}
+    unit_c = c_unit("fmus.steering")
+    lib = _library(unit_c.directory / f"{unit_c.stem}.c", tmp_path / "steering.so")
+    by_name = {f.function.name: f for f in unit_c.functions}
     rng = np.random.default_rng(23)
     scale = np.array([1e-4, 1e-7, 1e-2, 1e-2, 1e-5, 1.0, 1e-6, 1e-3, 50.0, 2e3, 1e-3, 0.3, 1e-3, 1e-2, 300.0])
     for assist in ({"assist_time_constant": 0.01}, {"assist_linear_windup": 1e-3, "assist_force_max": 60.0}):

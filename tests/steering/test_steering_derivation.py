@@ -4,14 +4,16 @@ parameters, and each parameter set runs the friction variant it selects."""
 from __future__ import annotations
 
 import pytest
+from derivations import python_source, same_derivation
 
 from fmus.steering import derive
 from fmus.steering import generated as gen
 from fmus.steering.equations import STATES, SteeringModel
 
 
+@same_derivation("fmus.steering")
 def test_generated_file_is_a_fresh_derivation():
-    assert derive.GENERATED_PATH.read_text() == derive.generate_source()
+    assert derive.GENERATED_PATH.read_text() == python_source("fmus.steering")
 
 
 def test_the_derivation_has_the_units_states_and_parameters():

@@ -3,15 +3,18 @@
 import numpy as np
 import pytest
 import sympy as sp
+from derivations import derivation, python_source, same_derivation
 
 from fmus.suspension import derive
 from fmus.suspension import generated as gen
 from fmus.suspension.equations import SuspensionModel
 
+pytestmark = same_derivation("fmus.suspension")
+
 
 @pytest.fixture(scope="module")
 def model():
-    return derive.derive()
+    return derivation("fmus.suspension")
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +67,7 @@ def test_generated_source_is_what_derive_writes_now(model):
     from pathlib import Path
 
     on_disk = Path(gen.__file__).read_text()
-    assert derive.generate(model) == on_disk
+    assert python_source("fmus.suspension") == on_disk
 
 
 def test_mass_matrix_reproduces_the_direct_kinetic_energy(model, suspension):

@@ -13,14 +13,16 @@ import math
 
 import numpy as np
 import pytest
+from derivations import derivation, same_derivation
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from property_support import scaled_parameters
 from test_suspension_derivation import _energy, _lambdify
 
-from fmus.suspension import derive
 from fmus.suspension import generated as gen
 from fmus.suspension.equations import SuspensionModel
+
+pytestmark = same_derivation("fmus.suspension")
 
 SAMPLED = ["M_UA", "M_LA", "M_SP", "M_T", "It", "Ksp", "Csp", "Kuca", "Klca", "Cuca", "Clca", "Ktr"]
 STEP, STEPS = 1e-4, 400  # 40 ms; the bushing dampers relax at Cuca / M_UA ~ 1300 1/s
@@ -28,10 +30,8 @@ STEP, STEPS = 1e-4, 400  # 40 ms; the bushing dampers relax at Cuca / M_UA ~ 130
 
 @pytest.fixture(scope="module")
 def energy_terms():
-    derivation = derive.derive()
-    return _lambdify(derivation, derivation["kinetic_energy"]), _lambdify(
-        derivation, derivation["potential_gravity"]
-    )
+    model = derivation("fmus.suspension")
+    return _lambdify(model, model["kinetic_energy"]), _lambdify(model, model["potential_gravity"])
 
 
 def _damper_power(m: SuspensionModel, x: np.ndarray) -> float:

@@ -8,24 +8,26 @@ import types
 import numpy as np
 import pytest
 import sympy as sp
+from derivations import derivation as derivation_of
+from derivations import python_source, same_derivation
 
 from fmus.tire import derive
 from fmus.tire import generated as gen
 from fmus.tire.equations import TireModel
 
-pytestmark = pytest.mark.slow  # the sympy derivation
+pytestmark = [pytest.mark.slow, same_derivation("fmus.tire")]  # the sympy derivation
 
 GENERATED = pathlib.Path(gen.__file__)
 
 
 @pytest.fixture(scope="module")
 def derivation() -> derive.Derivation:
-    return derive.derive()
+    return derivation_of("fmus.tire")
 
 
 @pytest.fixture(scope="module")
 def fresh_source(derivation) -> str:
-    return derive.generate_source(derivation)
+    return python_source("fmus.tire")
 
 
 def _random_arguments(rng: np.random.Generator) -> tuple[list[float], list[float], list[float]]:
