@@ -36,6 +36,10 @@ system-deps:
 	$(call need,command -v x86_64-w64-mingw32-gcc,gcc-mingw-w64-x86-64-win32,mingw-w64 (the win64 binaries))
 	$(call need,test -x /usr/lib/wine/wine64,wine64,wine64 (the test of the win64 binaries))
 	$(call need,command -v cmake,cmake,cmake (FMPy's rebuild from an FMU's sources/ in the tests))
+	$(call need,command -v clang,clang,clang (the native sources compile without a warning in it too))
+	$(call need,test -d /usr/share/i18n/locales,locales,the locale sources (the FMUs' messages in a German locale))
+	@locale -a 2>/dev/null | grep -qi '^de_DE\.utf-\?8$$' || localedef -i de_DE -f UTF-8 de_DE.UTF-8 2>/dev/null || \
+	  { echo "no de_DE locale: run 'sudo localedef -i de_DE -f UTF-8 de_DE.UTF-8'"; exit 1; }
 
 # The tests (docs/TESTING.md): `make test` runs every one of them, on PYTEST_WORKERS xdist workers
 # in a random order whose seed pytest prints (pytest-randomly); `make test-fast` the in-process tier.

@@ -117,12 +117,14 @@ def _writer_signalled(tmp_path: Path, number: int) -> tuple[int, Path]:
     return code, target
 
 
+@pytest.mark.subprocess
 def test_an_interrupted_writer_keeps_the_old_file_and_leaves_no_temporary(tmp_path):
     code, target = _writer_signalled(tmp_path, signal.SIGINT)
     assert code != 0  # KeyboardInterrupt went through the write and ended the writer
     assert _folder_after(tmp_path) == {"results.csv": b"old results\n"}
 
 
+@pytest.mark.subprocess
 def test_a_killed_writer_keeps_the_old_file_whole(tmp_path):
     """SIGKILL leaves no chance to clean up: the partial write stays in its temporary file, a hidden
     name beside the target that no reader of the target opens; the target is the old file."""

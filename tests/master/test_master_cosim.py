@@ -43,6 +43,7 @@ def _observed_orders(ssp: Path, algorithm: str, extrapolation: str, steps=(4e-3,
     return np.log2(errors[:-1] / errors[1:]), errors
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 def test_constant_extrapolation_is_first_order_and_linear_second_order(toy_ssp, algorithm):
     constant_orders, constant_errors = _observed_orders(toy_ssp, algorithm, "constant")
@@ -262,6 +263,7 @@ def test_iterative_scheme_reports_steps_that_hit_max_iterations(toy_ssp):
     assert "hit max_iterations in 5 of 5 steps" in result.message
 
 
+@pytest.mark.subprocess
 def test_iterative_scheme_refuses_fmus_without_state_rollback(tmp_path):
     fmus = toy.build_toy_fmus(tmp_path / "fmus", state=False)
     ssp = toy.write_toy_ssp(tmp_path / "nostate", fmus)

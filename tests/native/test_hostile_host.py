@@ -33,6 +33,7 @@ def host(scenario: str, fmu: Path, name: str = "instance", *extra: str) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("build", ["pythonfmu", "native"])
 @pytest.mark.parametrize("model", NATIVE_MODELS)
 def test_a_hostile_instance_name_survives_fmpys_logger_proxy(fmu_path, native_fmu, model, build):
@@ -42,6 +43,7 @@ def test_a_hostile_instance_name_survives_fmpys_logger_proxy(fmu_path, native_fm
     assert report["doStep"] == FMI_DISCARD
 
 
+@pytest.mark.subprocess
 def test_null_arrays_and_categories_are_refused_with_a_message_not_dereferenced(native_fmu):
     """The Reference FMUs return fmi2Error for a NULL array with nvr > 0, and so does the native
     build now (the pythonfmu build cannot: its C++ export layer, pythonfmu 0.7.0, dereferences the

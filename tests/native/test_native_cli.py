@@ -190,6 +190,7 @@ def test_nibble_sweep_native_runs_the_native_archive(native_front_corner_archive
         np.testing.assert_allclose(table["native"][name], reference, rtol=1e-8, err_msg=name)
 
 
+@pytest.mark.slow
 def test_nibble_build_without_a_c_compiler_says_so_and_builds_the_pythonfmu_fmus(
     monkeypatch, tmp_path, capsys
 ):

@@ -87,6 +87,7 @@ def test_tire_c_equals_the_python_generated_code_bit_for_bit(tmp_path):
         assert list(out) == gen.hub_outputs(x, hub, par, rhs[4])
 
 
+@pytest.mark.slow
 def test_suspension_c_equals_the_python_generated_code_bit_for_bit(tmp_path):
     from fmus.suspension import generated as gen
     from fmus.suspension.equations import SuspensionModel
@@ -129,6 +130,7 @@ def _call_c(lib: ctypes.CDLL, function: codegen_c.CFunction, args: list) -> list
     return [list(o) for o in outputs]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("unit", NATIVE_UNITS)
 def test_every_generated_c_function_equals_its_python_function_bit_for_bit(unit, tmp_path):
     """The C and the Python of each function come from the same Function after the same cse:

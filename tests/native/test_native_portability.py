@@ -27,6 +27,7 @@ def _all_sources() -> list[Path]:
     return [f for f in files if f.parent != build.FMI2_HEADERS]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cc", COMPILERS)
 def test_the_sources_compile_without_a_warning(native_fmu, cc, tmp_path):
     """Every FMU's sources/ (a file the FMUs share, such as the runtime's, compiled once)."""

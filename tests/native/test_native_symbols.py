@@ -63,6 +63,7 @@ def unpacked(native_fmu, tmp_path_factory) -> dict[str, Path]:
     return {model: safe_extract(native_fmu(model), root / model) for model in NATIVE_MODELS}
 
 
+@pytest.mark.slow
 def test_tire_suspension_and_steering_link_into_one_program_and_step_as_their_libraries(
     unpacked, fmi_host, tmp_path
 ):
@@ -131,6 +132,7 @@ def _c_library_exports() -> set[str]:
     return names
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", NATIVE_MODELS)
 def test_fmpys_rebuild_from_sources_exports_only_the_fmi2_functions(native_fmu, model, tmp_path):
     """FMPy's standard rebuild passes neither -fvisibility=hidden nor -lm (its CMakeLists.txt)."""

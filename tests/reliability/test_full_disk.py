@@ -63,6 +63,7 @@ def _mount_namespace() -> str | None:
     return None if probe.returncode == 0 else f"mounting a tmpfs is not permitted: {probe.stderr.strip()}"
 
 
+@pytest.mark.subprocess
 def test_a_run_on_a_real_full_filesystem_ends_failed_with_one_line(tmp_path):
     why = _mount_namespace()
     if why:

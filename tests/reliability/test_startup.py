@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[2]
 
 #: Imported only by the commands that use them.
@@ -24,6 +26,7 @@ def _modules_after(code: str) -> set[str]:
     return set(json.loads(done.stdout.splitlines()[-1]))
 
 
+@pytest.mark.subprocess
 def test_the_command_line_parser_imports_no_heavy_library():
     loaded = _modules_after("import nibble.cli\nnibble.cli.build_parser()")
     assert not loaded & set(HEAVY), sorted(loaded & set(HEAVY))

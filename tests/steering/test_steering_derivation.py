@@ -11,6 +11,7 @@ from fmus.steering import generated as gen
 from fmus.steering.equations import STATES, SteeringModel
 
 
+@pytest.mark.slow
 @same_derivation("fmus.steering")
 def test_generated_file_is_a_fresh_derivation():
     assert derive.GENERATED_PATH.read_text() == python_source("fmus.steering")

@@ -22,6 +22,7 @@ def peak(
     return parabolic_peak(frequencies, angles), angles
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("force_lbf", (5.0, 10.0, 15.0, 20.0, 25.0, 30.0))
 def test_empirical_model_resonance_follows_eq_5_6(force_lbf):
     """friction_model = 0: the sw_angle peak lies within 0.3 Hz of f_n = 21.286 exp(-0.0281 TRF)."""
@@ -78,6 +79,7 @@ def test_linearised_steering_wheel_mode_is_the_wheel_on_its_column_springs():
         ({"friction_model": 0}, (2.0 * math.pi * 21.286 * math.exp(-0.0281 * 5.0)) ** 2 * 0.06),
     ],
 )
+@pytest.mark.slow
 def test_small_input_resonance_matches_linearised_eigenfrequency(params, column_stiffness):
     """0.5 N keeps both frictions stuck: the response peak is the linear mode (within 0.2 Hz)."""
     f_linear = linearised_frequencies(params, column_stiffness)[0]
@@ -92,6 +94,7 @@ def test_small_input_resonance_matches_linearised_eigenfrequency(params, column_
     assert float(response["f_column"]) < 0.5 * table_model(params).p.fsc
 
 
+@pytest.mark.slow
 def test_stick_slip_model_softens_with_force():
     """friction_model = 1: the resonance falls from ~18 Hz at 5 lbf to ~9 Hz at 30 lbf by slipping."""
     low, low_angles = peak(MODEL1_TUNED, 5 * lbf, np.array([16.0, 17.0, 18.0, 19.0, 20.0]))

@@ -46,6 +46,7 @@ def _build_or_skip(model: str, native_dir: Path) -> Path:
         pytest.skip(f"the native {model} does not build here: {str(error)[:200]}")
 
 
+@pytest.mark.slow
 def test_native_fmus_of_other_sources_or_another_interface_are_refused(reference, tmp_path):
     native_dir = tmp_path / "native"
     native_dir.mkdir()

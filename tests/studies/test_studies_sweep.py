@@ -53,6 +53,7 @@ def test_key_depends_on_every_input_and_nothing_else(ssp, tmp_path):
     assert base.key not in keys and len(keys) == len(variants)
 
 
+@pytest.mark.slow
 def test_table_matches_a_direct_run_and_a_rerun_resumes_from_the_cache(ssp, tmp_path):
     out = tmp_path / "sweep"
     speeds, imbalances = [70.0, 76.0], [28.0]
@@ -172,6 +173,7 @@ def test_runup_spectrogram_amplitude_and_order_on_a_synthetic_signal():
     assert np.allclose(peak, 300.0, rtol=0.03)  # sine amplitude in deg/s2 (half a 1 Hz bin off the order)
 
 
+@pytest.mark.slow
 def test_runup_ramps_the_unconnected_speed_input(ssp, tmp_path):
     spec = sweep.runup_spec(60.0, 80.0, 1.5, 28.0, step=STEP, ssp=ssp)
     record = sweep.run_specs([spec], tmp_path, None, progress=False)[0]

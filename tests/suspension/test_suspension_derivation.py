@@ -29,6 +29,7 @@ def _lambdify(model, expr, with_u=False):
     return sp.lambdify(args, expr, "numpy")
 
 
+@pytest.mark.slow
 def test_generated_file_matches_a_fresh_derivation(model, suspension):
     """Evaluate fresh sympy expressions and the generated code at random states and parameters."""
     rng = np.random.default_rng(7)
@@ -62,6 +63,7 @@ def test_generated_file_matches_a_fresh_derivation(model, suspension):
         np.testing.assert_allclose(toe, np.ravel(exp[3]), rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_generated_source_is_what_derive_writes_now(model):
     """The file on disk is byte-identical to a regeneration (no hand edits, no stale file)."""
     from pathlib import Path

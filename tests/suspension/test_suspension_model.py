@@ -86,6 +86,7 @@ def test_static_inputs_stay_at_rest_for_two_seconds(model):
 # 3. constraint residual under 200 N sines -----------------------------------------------------
 
 
+@pytest.mark.slow
 def test_constraint_residual_stays_below_1e_9_under_200_N_sines(model):
     def inputs(t):
         return {
@@ -136,6 +137,7 @@ def test_quasi_static_limit_of_the_dynamics_is_the_static_solution(model):
     assert h.real * 100.0 == pytest.approx(quasi_static_tierod(model, "Fx_hub", 100.0), rel=1e-3)
 
 
+@pytest.mark.slow
 def test_tie_rod_force_at_14_Hz_toe_free_against_locked_and_Fx_against_Fz(model, locked):
     f = np.array([14.0])
     lin_free, lin_locked = linearize(model), linearize(locked)
