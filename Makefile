@@ -1,10 +1,10 @@
-# Two entry points for users: `make demo` and `make test` (see README). Everything else is a step of those.
+# Two entry points for users: `make demo` and `make test` (see README; `make test-fast`: its quick tier). Everything else is a step of those.
 VENV   ?= .venv
 PYTHON ?= python3
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test build lint bench fuzz clean system-deps
+.PHONY: demo test test-fast build lint bench fuzz clean system-deps
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -36,9 +36,24 @@ system-deps:
 	$(call need,command -v x86_64-w64-mingw32-gcc,gcc-mingw-w64-x86-64-win32,mingw-w64 (the win64 binaries))
 	$(call need,test -x /usr/lib/wine/wine64,wine64,wine64 (the test of the win64 binaries))
 	$(call need,command -v cmake,cmake,cmake (FMPy's rebuild from an FMU's sources/ in the tests))
+	$(call need,command -v clang,clang,clang (the native sources compile without a warning in it too))
+	$(call need,test -d /usr/share/i18n/locales,locales,the locale sources (the FMUs' messages in a German locale))
+	@locale -a 2>/dev/null | grep -qi '^de_DE\.utf-\?8$$' || localedef -i de_DE -f UTF-8 de_DE.UTF-8 2>/dev/null || \
+	  { echo "no de_DE locale: run 'sudo localedef -i de_DE -f UTF-8 de_DE.UTF-8'"; exit 1; }
+
+# The tests (docs/TESTING.md): `make test` runs every one of them, on PYTEST_WORKERS xdist workers
+# in a random order whose seed pytest prints (pytest-randomly); `make test-fast` the in-process tier.
+# The tests of one unit's derivation share a worker (--dist loadgroup, tests/derivations.py).
+PYTEST_WORKERS ?= auto
+PYTEST := $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --dist loadgroup -p randomly
+FAST   := not slow and not interop and not cluster and not subprocess
 
 test: system-deps build lint
-	$(BIN)/python -m pytest
+	$(PYTEST)
+
+# No `build`: the tests rebuild dist/ themselves when its sources changed (tests/conftest.py).
+test-fast: $(STAMP)
+	$(PYTEST) -m "$(FAST)"
 
 bench: build
 	$(BIN)/nibble bench

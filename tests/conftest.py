@@ -6,17 +6,19 @@ import fcntl
 import os
 import subprocess
 import sys
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from cli_support import Completed
 from hypothesis import settings
 
 from fmus.build_stamp import stamp_is_current
 
 REPO = Path(__file__).resolve().parent.parent
 DIST = REPO / "dist"
-_built = {"checked": False}
+_built = {"checked": False, "building": False}
 
 # No per-example deadline: the machine is shared, and a slow example is not a wrong one.
 settings.register_profile("nibble", deadline=None, print_blob=True)
@@ -40,13 +42,17 @@ def ensure_built() -> Path:
                 os.environ,
                 PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
             )
-            done = subprocess.run(
-                [sys.executable, "-m", "nibble.cli", "build"],
-                cwd=REPO,
-                env=env,
-                capture_output=True,
-                text=True,
-            )
+            _built["building"] = True  # the build's child is not the test's (see pytest_runtest_call)
+            try:
+                done = subprocess.run(
+                    [sys.executable, "-m", "nibble.cli", "build"],
+                    cwd=REPO,
+                    env=env,
+                    capture_output=True,
+                    text=True,
+                )
+            finally:
+                _built["building"] = False
             if done.returncode != 0 or not stamp_is_current(REPO, DIST):
                 pytest.fail(
                     "dist/ is stale (built from other sources than fmus/ and ssp/ hold now) and "
@@ -81,6 +87,34 @@ def front_corner_archive() -> Path:
     return ensure_built() / f"{SYSTEM_NAME}.ssp"
 
 
+@pytest.fixture
+def nibble_main(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capfd: pytest.CaptureFixture) -> Callable:
+    """``nibble_main("run", "--duration", "0.2")``: ``nibble.cli.main`` called in this process,
+    from ``tmp_path`` (or ``cwd``), with an empty temporary folder of its own
+    (``Completed.tmpdir``: what the command leaves there) and its exit status, standard output and
+    error (captured at the file descriptors: an FMU's own writes included). A refusal of the
+    option parser (SystemExit) is its exit status, as for the command."""
+    from nibble.cli import main
+
+    tmpdir = tmp_path / "tmpdir"
+    tmpdir.mkdir()
+    monkeypatch.setenv("TMPDIR", str(tmpdir))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmpdir))  # gettempdir() caches it at first use
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+
+    def run(*args: object, cwd: Path | None = None) -> Completed:
+        monkeypatch.chdir(cwd or tmp_path)
+        capfd.readouterr()  # what came before is not this command's
+        try:
+            code = main([str(arg) for arg in args])
+        except SystemExit as exit:
+            code = exit.code if isinstance(exit.code, int) else 1
+        stdout, stderr = capfd.readouterr()
+        return Completed(code, stdout, stderr, tmpdir)
+
+    return run
+
+
 #: Fixtures whose tests get a marker: the nibble command in a child process
 #: (tests/reliability/conftest.py) and a Dask cluster (tests/studies/test_sweep_cluster.py).
 MARKER_OF_FIXTURE = {"cli": "subprocess", "start": "subprocess", "cluster": "cluster"}
@@ -91,6 +125,32 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
         for fixture in getattr(item, "fixturenames", ()):
             if fixture in MARKER_OF_FIXTURE:
                 item.add_marker(MARKER_OF_FIXTURE[fixture])
+
+
+def _starts_python(args: object) -> bool:
+    argv = [args] if isinstance(args, (str, bytes, os.PathLike)) else list(args)  # type: ignore[call-overload]
+    return sys.executable in map(os.fsdecode, argv)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item: pytest.Item):
+    """A test without the ``subprocess`` marker that starts a Python child (the nibble command, a
+    script, under valgrind or unshare) fails, naming the marker: the tier without it (make
+    test-fast) is then sure to start none. Fixtures (the build, the toy FMUs) may."""
+    if item.get_closest_marker("subprocess") is not None:
+        return (yield)
+    popen_init = subprocess.Popen.__init__
+
+    def guarded(self: subprocess.Popen, args: object, *rest: object, **options: object) -> None:
+        if _starts_python(args) and not _built["building"]:
+            pytest.fail(f"{item.nodeid} starts a Python child process: mark it @pytest.mark.subprocess")
+        popen_init(self, args, *rest, **options)
+
+    subprocess.Popen.__init__ = guarded  # type: ignore[method-assign]
+    try:
+        return (yield)
+    finally:
+        subprocess.Popen.__init__ = popen_init  # type: ignore[method-assign]
 
 
 _exit_status = {"code": 0}

@@ -1,5 +1,7 @@
-"""Reliability tests run the ``nibble`` command as a user does: a fresh process, its own TMPDIR,
-no standard input. Helpers build broken or hostile variants of the front-corner SSP."""
+"""Reliability tests run the ``nibble`` command: ``nibble_main`` (tests/conftest.py) calls its
+``main([...])`` in this process, for what a refusal, a status or an output says; ``cli`` and
+``start`` start it as a user does, a fresh process with its own TMPDIR and no standard input,
+for what only a process shows (signals, its peak RSS, its TMPDIR, a unit that kills it)."""
 
 from __future__ import annotations
 
@@ -12,25 +14,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from cli_support import Completed
 
 REPO = Path(__file__).resolve().parents[2]
 #: Starts a command from a small process of its own and writes its peak RSS (see the script).
 PEAK_RSS = REPO / "nibble" / "bench" / "peak_rss.py"
 SSP = REPO / "dist" / "FrontCorner.ssp"
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
-
-
-@dataclass
-class Completed:
-    returncode: int
-    stdout: str
-    stderr: str
-    tmpdir: Path
-    max_rss_mb: float = 0.0  # peak resident memory of the command's process (see PEAK_RSS)
-
-    @property
-    def output(self) -> str:
-        return self.stdout + self.stderr
 
 
 def _environment(tmpdir: Path) -> dict[str, str]:

@@ -3,15 +3,18 @@
 import numpy as np
 import pytest
 import sympy as sp
+from derivations import derivation, python_source, same_derivation
 
 from fmus.suspension import derive
 from fmus.suspension import generated as gen
 from fmus.suspension.equations import SuspensionModel
 
+pytestmark = same_derivation("fmus.suspension")
+
 
 @pytest.fixture(scope="module")
 def model():
-    return derive.derive()
+    return derivation("fmus.suspension")
 
 
 @pytest.fixture(scope="module")
@@ -26,6 +29,7 @@ def _lambdify(model, expr, with_u=False):
     return sp.lambdify(args, expr, "numpy")
 
 
+@pytest.mark.slow
 def test_generated_file_matches_a_fresh_derivation(model, suspension):
     """Evaluate fresh sympy expressions and the generated code at random states and parameters."""
     rng = np.random.default_rng(7)
@@ -59,12 +63,13 @@ def test_generated_file_matches_a_fresh_derivation(model, suspension):
         np.testing.assert_allclose(toe, np.ravel(exp[3]), rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_generated_source_is_what_derive_writes_now(model):
     """The file on disk is byte-identical to a regeneration (no hand edits, no stale file)."""
     from pathlib import Path
 
     on_disk = Path(gen.__file__).read_text()
-    assert derive.generate(model) == on_disk
+    assert python_source("fmus.suspension") == on_disk
 
 
 def test_mass_matrix_reproduces_the_direct_kinetic_energy(model, suspension):
