@@ -46,6 +46,9 @@ RECORD = STATE_OUTPUTS + [name for pair in EXCHANGED for name in pair]
 #: 28 g on the tread ring instead of the rim: no force on the spindle at t = 0 (module docstring).
 RING_IMBALANCE = {"tire.counterbalance_mass": 0.0, "tire.imbalance_mass": 0.028}
 STOCK_DURATION = 4.0
+#: The stock runs at the SSD's default step: at 1 ms Jacobi makes the f150 corner's rack bond
+#: self-excited (the assist stiffens the column N + 1 times; docs/DECISIONS.md).
+STOCK_STEP = 5e-4
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +111,7 @@ def ours_jacobi(front_corner_ssp):
         result = master_run(
             front_corner_ssp,
             stop_time=STOCK_DURATION,
-            step=STEP,
+            step=STOCK_STEP,
             algorithm="jacobi",
             record=list(SUMMARY_VARIABLES),
             parameter_set=name,
@@ -122,7 +125,7 @@ def _stock(engine: str, ssp: Path, parameter_set: str | None = None):
         engine,
         ssp,
         STOCK_DURATION,
-        STEP,
+        STOCK_STEP,
         None,
         list(SUMMARY_VARIABLES),
         stock=True,
@@ -145,7 +148,7 @@ def test_stock_engine_on_the_unchanged_archive_agrees_within_2_percent(
 ):
     theirs = _stock(engine, front_corner_ssp, parameter_set)
     ours = ours_jacobi[reference]
-    assert ours.sw_acc_deg_s2 > 400.0  # a real nibble, not two zeros agreeing
+    assert ours.sw_acc_deg_s2 > 100.0  # a real nibble (f150 167, thesis 1963 deg/s2), not two zeros agreeing
     assert theirs.sw_acc_deg_s2 == pytest.approx(ours.sw_acc_deg_s2, rel=0.02)
     # The tie-rod force is a feed-through output (of the rack position). libcosim reads it as we
     # do; Ecos re-reads it after the exchange, with the next step's rack position, which on the

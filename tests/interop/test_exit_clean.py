@@ -74,6 +74,7 @@ MODELS = ("Tire", "Suspension", "Steering")
 RUNS = 10
 
 
+@pytest.mark.subprocess
 @pytest.mark.slow
 def test_plain_fmpy_process_exits_0_ten_times_in_a_row(
     tmp_path: Path, fmu_path: Callable[[str], Path]
@@ -92,6 +93,7 @@ def test_plain_fmpy_process_exits_0_ten_times_in_a_row(
         assert done.stdout.strip().splitlines()[-1] == f"mapped after free: {len(MODELS)}", done.stdout
 
 
+@pytest.mark.subprocess
 @pytest.mark.slow
 def test_no_freed_memory_is_touched_at_exit_under_memcheck(
     tmp_path: Path, fmu_path: Callable[[str], Path]

@@ -26,7 +26,7 @@ from nibble.nvh import SUMMARY_VARIABLES, nibble_summary
 pytestmark = pytest.mark.slow  # FMPy runs of the whole archive
 
 REPO = Path(__file__).resolve().parents[2]
-STEP, STOP = 1e-3, 4.0
+STEP, STOP = 5e-4, 4.0  # the SSD's default step (at 1 ms Jacobi is self-excited on f150)
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +40,8 @@ def ours(front_corner_archive):
             parameter_set=parameter_set,
             record=list(SUMMARY_VARIABLES),
         )
-        # Jacobi at 1 ms is flagged "inaccurate" by the energy check of the rack bond (12.6 %) while
-        # its SW acceleration is 0.2 % from the monolithic reference: the check is conservative there
+        # the energy check of the rack bond may flag Jacobi "inaccurate" (it is conservative); what is
+        # compared below is each run's summary against FMPy's
         assert result.status in ("complete", "inaccurate")
         return nibble_summary(result.time, result.columns)
 
@@ -77,12 +77,13 @@ def test_fmpy_simulate_ssp_runs_the_unchanged_archive_within_2_percent(front_cor
     theirs = nibble_summary(time, {k: rows[k] for k in SUMMARY_VARIABLES})
     assert rows["suspension.Fz_hub"].min() > 0.0  # the inputs started at 0, the wheel came back
     reference = ours["jacobi"]
-    assert reference.sw_acc_deg_s2 > 400.0  # the 28 g rim weight at 75 mph: a nibble
+    assert reference.sw_acc_deg_s2 > 100.0  # the 28 g rim weight at 75 mph: 167 deg/s2, not zero
     assert theirs.sw_acc_deg_s2 == pytest.approx(reference.sw_acc_deg_s2, rel=0.02)
     assert theirs.tie_rod_force_lbf == pytest.approx(reference.tie_rod_force_lbf, rel=0.02)
     assert np.isfinite(rows["steering.sw_acc"]).all()
 
 
+@pytest.mark.subprocess
 def test_the_plain_fmpy_example_agrees_with_nibble_run_gauss_seidel(front_corner_archive, ours):
     script = REPO / "examples" / "fmpy_master.py"
     code = [line for line in script.read_text().splitlines() if line.strip()]

@@ -67,6 +67,7 @@ def _german_locale() -> str:
     pytest.skip("no de_DE locale on this machine (generate it: localedef -i de_DE -f UTF-8 de_DE.UTF-8)")
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("build", ["pythonfmu", "native"])
 @pytest.mark.parametrize("model", NATIVE_MODELS)
 def test_messages_print_numbers_the_same_in_a_german_locale(fmu_path, native_fmu, model, build):

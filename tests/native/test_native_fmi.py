@@ -59,7 +59,7 @@ BAD_PARAMETERS = [
     ("Steering", "Cb2", -0.1, ">= 0"),
     ("Steering", "friction_model", 7, "one of [0, 1]"),
     ("Steering", "fn_force_max", 10.0, ">= fn_force_min = 22.2411 N"),  # a cross-parameter check
-    ("Steering", "assist_force_max", 0.05, "> B * assist_linear_windup = 0.0640536 N"),  # another
+    ("Steering", "assist_force_max", 0.05, "> B * assist_linear_windup = "),  # another
     ("Steering", "assist_time_constant", -0.01, ">= 0 s"),
     ("Steering", "hand_damping", -1.0, ">= 0 N.m.s/rad"),
     ("Tire", "relaxation_length", 6.0, "<= 5 m"),

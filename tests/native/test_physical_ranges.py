@@ -46,8 +46,9 @@ ISSUE_CASES = [
     # was Fz_hub = 3.5e9 N with OK
     ("Tire", {"vx_hub": 1e6}, "input", "vx_hub = 1000000.0 is invalid: it must be <= 20 m/s"),
     ("Tire", {"vx_hub": 20.0}, "range", "outside its physical range"),
-    # was y_rack = 0.31 m with OK, where the suspension refuses more than 0.1 m
-    ("Steering", {"F_rack": 1e4}, "range", "the step would take y_rack to 0.1000"),
+    # was y_rack = 0.31 m with OK, where the suspension refuses more than 0.1 m (20 kN: the assist
+    # holds the rack N + 1 times stiffer, and 10 kN no longer takes it there within 300 steps)
+    ("Steering", {"F_rack": 2e4}, "range", "the step would take y_rack to 0.1000"),
     # was Fz = -81 kN, and Fy = 90 kN
     ("Tire", {"z_hub": 1.0}, "input", "z_hub = 1.0 is invalid: it must be <= 0.15 m"),
     ("Tire", {"toe": 1.5}, "input", "toe = 1.5 is invalid: it must be <= 0.7 rad"),

@@ -121,7 +121,7 @@ def test_cosimulation_converges_to_the_monolithic_reference(front_corner):
     reference = monolithic_from_system(system, equations, parameters).simulate(0.3, 5e-4)
     target = reference.columns["steering.sw_angle"]
     errors = []
-    for step in (1e-3, 5e-4):
+    for step in (5e-4, 2.5e-4):  # the SSD's default step and half of it
         result = run(system, stop_time=0.3, step=step, parameters=parameters, record=["steering.sw_angle"])
         ours = np.interp(reference.time, result.time, result["steering.sw_angle"])
         errors.append(np.sqrt(np.mean((ours - target) ** 2) / np.mean(target**2)))
