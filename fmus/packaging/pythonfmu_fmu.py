@@ -43,11 +43,12 @@ FMUS = Path(__file__).resolve().parent.parent
 #: SI base-unit exponents and factor of an FMI unit string ('N.m/rad' -> kg m2 s-2 rad-1, 1.0).
 BaseUnit = Callable[[str], tuple[dict[str, int], float]]
 
-#: Files that are development-only (the sympy derivation and the suspension's sympy.physics.mechanics
-#: cross-check of it, the code emitters, the C variable table of the native build, the feed-through
-#: analysis): not in the FMU.
+#: Files that are development-only (the sympy derivation, the parts of it in modules of their own,
+#: and the suspension's sympy.physics.mechanics cross-check of it, the code emitters, the C variable
+#: table of the native build, the feed-through analysis): not in the FMU.
 DEV_ONLY = {
     *("derive.py", "derive_mechanics.py", "codegen.py", "codegen_c.py", "c_variables.py", "feedthrough.py"),
+    "force_elements.py",  # steering
 }
 
 

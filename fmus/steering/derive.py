@@ -29,6 +29,7 @@ import pathlib
 import sympy as sp
 
 from ..common import codegen, codegen_c
+from .force_elements import elasto_plastic_rate, hydraulic_assist, is_on, opposite_corner_terms
 
 #: FMU parameters the constants depend on (all of SteeringModel.PARAMETERS but max_substep and the
 #: initial amplitude, which only the integration and the initial state use).
@@ -93,25 +94,6 @@ def _symbols(names: tuple[str, ...]) -> list[sp.Symbol]:
     return [sp.Symbol(n, real=True) for n in names]
 
 
-def _on(flag: sp.Expr) -> sp.Expr:
-    """The condition of a 0/1 constant."""
-    return sp.Eq(flag, 1)
-
-
-def slip_fraction(abs_z: sp.Expr, z_ba: sp.Expr, z_ss: sp.Expr) -> sp.Expr:
-    """alpha(|z|): 0 up to the elastic limit z_ba, smoothstep (C1) to 1 at break-away z_ss."""
-    s = (abs_z - z_ba) / (z_ss - z_ba)
-    return sp.Piecewise((0, abs_z <= z_ba), (1, s >= 1), (s**2 * (3 - 2 * s), True))
-
-
-def elasto_plastic_rate(v: sp.Expr, z: sp.Expr, z_ba: sp.Expr, z_ss: sp.Expr) -> sp.Expr:
-    """dz/dt of a compliant-friction element: elastic (= v) while unloading (z v <= 0), else the
-    slider slips with the fraction alpha(|z|) |z| / z_ss of the relative velocity."""
-    abs_z = sp.Abs(z)
-    loading = v * (1 - slip_fraction(abs_z, z_ba, z_ss) * abs_z / z_ss)
-    return sp.Piecewise((v, z * v <= 0), (loading, True))
-
-
 def _constants(p: dict[str, sp.Symbol]) -> dict[str, sp.Expr]:
     """CONSTANT_NAMES from the parameters."""
     constants = {
@@ -127,7 +109,7 @@ def _constants(p: dict[str, sp.Symbol]) -> dict[str, sp.Expr]:
         "z_ba_rp": p["friction_breakaway_ratio"] * (p["fsc"] / p["Kmesh2"]),
         "empirical": sp.Piecewise((1, sp.Eq(p["friction_model"], 0)), (0, True)),
         "empirical_slip": sp.Piecewise(
-            (1, sp.Eq(p["friction_model"], 0) & _on(p["empirical_column_slip"])), (0, True)
+            (1, sp.Eq(p["friction_model"], 0) & is_on(p["empirical_column_slip"])), (0, True)
         ),
         "omega_coefficient": (2 * sp.pi) ** 2 * p["Isw"],  # Kmesh2 = (2 pi f_n)^2 Isw (eq. 5.7)
         "peak_measure": sp.Piecewise((1, sp.Eq(p["fn_force_measure"], 1)), (0, True)),
@@ -139,11 +121,11 @@ def _constants(p: dict[str, sp.Symbol]) -> dict[str, sp.Expr]:
             (1 / p["assist_time_constant"], p["assist_time_constant"] > 0), (0, True)
         ),
         "variant": sp.Piecewise(
-            (2, sp.Eq(p["friction_model"], 0) & _on(p["empirical_column_slip"])),
+            (2, sp.Eq(p["friction_model"], 0) & is_on(p["empirical_column_slip"])),
             (1, sp.Eq(p["friction_model"], 0)),
             (0, True),
         ),
-        "opposite": sp.Piecewise((1, _on(p["opposite_corner"])), (0, True)),
+        "opposite": sp.Piecewise((1, is_on(p["opposite_corner"])), (0, True)),
         "opposite_inv_sigma": 1 / p["opposite_relaxation_length"],
         "opposite_inv_sigma_phi": 1 / p["opposite_turn_slip_relaxation_length"],
     }
@@ -151,42 +133,6 @@ def _constants(p: dict[str, sp.Symbol]) -> dict[str, sp.Expr]:
         if name not in constants:
             constants[name] = p[name]
     return constants
-
-
-def _opposite_corner(c: dict[str, sp.Symbol], y_rack: sp.Expr, x: list[sp.Symbol]) -> tuple:
-    """Force of the right tie rod on the rack, the rates of the corner's states and its toe
-    (opposite_corner.py); force and rates zero when the corner is off."""
-    psi, w_psi, alpha, phi = x
-    on = _on(c["opposite"])
-    k, arm, e = c["opposite_Ktr"], c["opposite_arm"], c["opposite_tie_rod_direction"]
-    ratio, lever, speed = c["opposite_toe_ratio"], c["opposite_contact_lever"], c["opposite_speed"]
-    stretch = k * (arm * psi - e * y_rack)
-    fy = c["opposite_C_alpha"] * alpha
-    mz = -c["opposite_pneumatic_trail"] * fy + c["opposite_C_Mphi"] * phi
-    acc = (-arm * stretch + lever * fy + ratio * mz - c["opposite_toe_damping"] * w_psi) / c[
-        "opposite_inertia"
-    ]
-    d_alpha = (speed * ratio * psi - lever * w_psi - speed * alpha) * c["opposite_inv_sigma"]
-    d_phi = (-ratio * w_psi - speed * phi) * c["opposite_inv_sigma_phi"]
-    rates = [sp.Piecewise((r, on), (0, True)) for r in (w_psi, acc, d_alpha, d_phi)]
-    return sp.Piecewise((e * stretch, on), (0, True)), rates, ratio * psi
-
-
-def _assist(c: dict[str, sp.Symbol], windup: sp.Expr, lagged: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
-    """The hydraulic assist: its force on the rack (the reaction is on the housing) and the rate
-    of its lagged state. The static valve curve is ``B windup`` up to ``assist_windup``, then
-    ``F_k + S tanh(B (|windup| - assist_windup) / S)`` (odd in the windup) with ``F_k`` the
-    force at the end of the linear range and ``S = assist_force_max - F_k``: slope B and zero
-    curvature at the knee, bounded by ``assist_force_max``. With a lag the force is the state,
-    ``tau dF/dt = F_static - F``; without (``tau = 0``) the static force acts and the state rests."""
-    b, knee, knee_force, span = c["B"], c["assist_windup"], c["assist_knee_force"], c["assist_span"]
-    static = sp.Piecewise(
-        (knee_force + span * sp.tanh(b * (windup - knee) / span), windup > knee),
-        (-knee_force - span * sp.tanh(b * (-windup - knee) / span), windup < -knee),
-        (b * windup, True),
-    )
-    acting = sp.Piecewise((lagged, _on(c["assist_lag"])), (static, True))
-    return acting, (static - lagged) * c["inv_tau_assist"]
 
 
 def derive() -> dict[str, object]:
@@ -198,7 +144,7 @@ def derive() -> dict[str, object]:
     y_r, y_h, th, v_r, v_h, w, z_rh, z_rp, f_mean, f_var = x[:10]
     constants = _constants(p)
 
-    empirical = _on(c["empirical"])
+    empirical = is_on(c["empirical"])
     windup = th - y_r * c["inv_rp"]
     torque_tb = c["Ktbar"] * windup + c["Ctbar"] * (w - v_r * c["inv_rp"])
     v_rel = v_r - v_h
@@ -206,7 +152,7 @@ def derive() -> dict[str, object]:
     f_rh = c["Kmesh"] * z_rh
     amplitude = sp.Piecewise((sp.sqrt(2 * f_var), f_var > 0), (0, True))
     # the force eq. 5.6 reads: the first-order amplitude, or the peak of the biased force
-    peak = _on(c["peak_measure"])
+    peak = is_on(c["peak_measure"])
     biased = f_mean + c["fn_force_bias"]
     measured = sp.Piecewise((amplitude + sp.Abs(biased), peak), (amplitude, True))
     inside = (measured >= c["fn_force_min"]) & (measured <= c["fn_force_max"])
@@ -220,13 +166,13 @@ def derive() -> dict[str, object]:
     z_ss_slip = c["fsc"] / k_slip
     slider = elasto_plastic_rate(w, z_rp, c["friction_breakaway_ratio"] * z_ss_slip, z_ss_slip)
     dz_rp = sp.Piecewise(
-        (slider, _on(c["empirical_slip"])),
+        (slider, is_on(c["empirical_slip"])),
         (w, empirical),
         (elasto_plastic_rate(w, z_rp, c["z_ba_rp"], c["z_ss_rp"]), True),
     )
     f_rp = k_col * z_rp + c["Csc"] * dz_rp
-    assist, assist_rate = _assist(c, windup, x[14])
-    f_opposite, opposite_rates, toe_opposite = _opposite_corner(c, y_r, x[10:14])
+    assist, assist_rate = hydraulic_assist(c, windup, x[14])
+    f_opposite, opposite_rates, toe_opposite = opposite_corner_terms(c, y_r, x[10:14])
     a_r = (force + f_opposite - f_rh - c["Cd"] * v_rel + assist + torque_tb * c["inv_rp"]) / c["m_rack"]
     a_h = (f_rh + c["Cd"] * v_rel - assist - c["Kh"] * y_h - c["Ch"] * v_h) / c["Mh"]
     a_w = (-torque_tb - c["Kb2_hands"] * th - c["Cb2_hands"] * w - f_rp) / c["Isw_hands"]

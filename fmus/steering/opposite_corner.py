@@ -1,5 +1,5 @@
 """The opposite (right-hand) front corner on the rack: a passive linear toe subsystem (its
-declarations; its equations are in ``derive.py``, ``_opposite_corner``).
+declarations; its equations are in ``force_elements.py``, ``opposite_corner_terms``).
 
 The truck's rack has two tie rods (App. D: track tests with the vehicle "fully assembled"); the
 right-hand knuckle, with its wheel assembly, tie rod and tire, restrains the rack. The left corner
