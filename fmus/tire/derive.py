@@ -24,7 +24,7 @@ Kinematics (Model 2 with hub translation, eq. 6.1-6.3, in the vehicle frame movi
   deflects the tangential sidewall instead -- the mechanism the thesis itself names for Fig. 6.9
   ("the ability of the hub to translate fore and aft and decrease the deflection in the sidewall").
 
-Energies (eq. 6.3-6.6 plus the sidewall elements of eq. 3.52-3.66):
+Energies (``energies.py``; eq. 6.3-6.6 plus the sidewall elements of eq. 3.52-3.66):
 
 * T: uniform tread ring (mass mT, inertia mT R^2, by integrating the ring's velocity squared as
   the thesis does), imbalance point mass m on the ring, uniform hub (mH, inertia mH RH^2),
@@ -56,6 +56,7 @@ import sympy as sp
 
 from ..common import codegen, codegen_c
 from ..common.feedthrough import DerivedOutputs
+from .energies import ring_model
 from .lateral import LATERAL_NAMES, LATERAL_PARAMETERS, lateral_constants, lateral_equations
 
 #: Order of the state vector (must match equations.TireModel.STATES).
@@ -113,78 +114,13 @@ class Derivation:
 
 
 def derive() -> Derivation:
-    """Lagrange's equations of the integration tire from T, V, D and Q."""
-    t = sp.Symbol("t")
+    """Lagrange's equations of the integration tire from T, V, D and Q (energies.py)."""
     S = {n: sp.Symbol(n, real=True) for n in STATE_NAMES + HUB_NAMES + PARAMETER_NAMES}
     g = S.__getitem__
-    R, RH, mT, mH, m, mw = g("R"), g("RH"), g("mT"), g("mH"), g("m"), g("mw")
     Omega0 = g("Omega0")
-
-    # Time functions: generalized coordinates, prescribed hub motion, mean spin angle.
-    phi_H, phi_T, u_z = (sp.Function(n)(t) for n in ("phi_H", "phi_T", "u_z"))
-    x_H, z_H = sp.Function("x_H")(t), sp.Function("z_H")(t)
-    spin = sp.Function("spin_angle")(t)
-    q = [phi_H, phi_T, u_z]
-
-    psi_H = spin + phi_H
-    psi_T = spin + phi_T
-    # No slip at the road: the ring's contact point moves with the road.
-    u_x = R * phi_T - x_H
-    ring_centre = sp.Matrix([x_H + u_x, z_H + u_z])
-    hub_centre = sp.Matrix([x_H, z_H])
-
-    def on_circle(radius: sp.Expr, angle: sp.Expr) -> sp.Matrix:
-        return sp.Matrix([-radius * sp.sin(angle), -radius * sp.cos(angle)])
-
-    def speed_sq(pos: sp.Matrix) -> sp.Expr:
-        v = pos.diff(t)
-        return (v.T * v)[0, 0]
-
-    theta = sp.Symbol("theta", real=True)
-    # Uniform rings by integrating over the ring, as the thesis's Maple code (T1, T3), with
-    # rho = m / (2 pi R).
-    ring_point = ring_centre + on_circle(R, psi_T + theta)
-    hub_point = hub_centre + on_circle(RH, psi_H + theta)
-    T_ring = mT / (4 * sp.pi) * sp.integrate(sp.expand(speed_sq(ring_point)), (theta, 0, 2 * sp.pi))
-    T_hub = mH / (4 * sp.pi) * sp.integrate(sp.expand(speed_sq(hub_point)), (theta, 0, 2 * sp.pi))
-    T_imb = m / 2 * speed_sq(ring_centre + on_circle(R, psi_T + g("theta_m")))
-    T_cb = mw / 2 * speed_sq(hub_centre + on_circle(RH, psi_H + g("theta_mw")))
-    T = T_ring + T_hub + T_imb + T_cb
-
-    # Stored energy: sidewall springs (the radial one with a first-harmonic stiffness variation,
-    # preloaded by the static wheel load) and the contact patch with radial run-out.
-    Fz = g("Fz_static")
-    kz, kT = g("kz"), g("kT")
-    z_RO = g("A_RO") * sp.cos(psi_T + g("alpha_RO"))
-    kz_local = kz * (1 + g("eps_kz") * sp.cos(psi_T + g("theta_kz")))
-    contact_compression = Fz / kT - (z_H + u_z - z_RO)
-    V = (
-        g("kx") * u_x**2 / 2
-        + g("ktheta") * (phi_T - phi_H) ** 2 / 2
-        + kz_local * (Fz / kz + u_z) ** 2 / 2
-        + kT * contact_compression**2 / 2
-    )
-    D = (
-        g("cvx") * u_x.diff(t) ** 2 / 2
-        + g("cvz") * u_z.diff(t) ** 2 / 2
-        + g("cvtheta") * (phi_T - phi_H).diff(t) ** 2 / 2
-        + g("cT") * contact_compression.diff(t) ** 2 / 2
-    )
-    # Generalized forces of the Maxwell elements (acting on the hub along +delta, on the ring
-    # along -delta) and of the contact-patch force-variation sources.
-    Fmx = g("F1x") + g("F2x")
-    Fmz = g("F1z") + g("F2z")
-    Mm = g("M1theta") + g("M2theta")
-    Sx = g("Sx") * sp.cos(psi_T + g("phase_Sx"))
-    Sz = g("Sz") * sp.cos(psi_T + g("phase_Sz"))
-    deltas = (u_x, u_z, phi_T - phi_H)
-    maxwell = (Fmx, Fmz, Mm)
-    Q = [
-        -sum(F * d.diff(qi) for F, d in zip(maxwell, deltas, strict=True))
-        + (R * Sx if qi is phi_T else 0)
-        + (Sz if qi is u_z else 0)
-        for qi in q
-    ]
+    ring = ring_model(g)
+    t, q, x_H, z_H, spin = ring.t, ring.q, ring.x_H, ring.z_H, ring.spin
+    T, V, D = ring.kinetic, ring.potential, ring.dissipation
 
     # Replace time functions by symbols: q, q', q'', hub kinematics, d(spin)/dt = Omega0.
     qd = [g("phi_H_rate"), g("phi_T_rate"), g("u_z_rate")]
@@ -211,7 +147,7 @@ def derive() -> Derivation:
 
     L = T - V
     eqs = []
-    for qi, Qi in zip(q, Q, strict=True):
+    for qi, Qi in zip(q, ring.forces, strict=True):
         dL_dqd = L.diff(qi.diff(t))
         eq = dL_dqd.diff(t) - L.diff(qi) + D.diff(qi.diff(t)) - Qi
         eqs.append(sp.expand(to_symbols(eq)))
@@ -225,7 +161,7 @@ def derive() -> Derivation:
     acc = _solve_mass_matrix(Mmat, forcing)
 
     # Maxwell elements: dF_i/dt = -(k_i/c_i) F_i + k_i d(delta)/dt (eq. 3.54-3.55, 3.59-3.60).
-    delta_rates = [to_symbols(d.diff(t)) for d in deltas]
+    delta_rates = [to_symbols(d.diff(t)) for d in ring.deltas]
     maxwell_rhs = []
     for name, rate in zip(("x", "z", "theta"), delta_rates, strict=True):
         for i in (1, 2):
@@ -235,23 +171,20 @@ def derive() -> Derivation:
     lateral_rhs, lateral_outputs = lateral_equations(g)
     rhs = sp.Matrix([Omega0, *qd, *acc, *maxwell_rhs, *lateral_rhs])
 
-    # Force of the wheel on the spindle: sidewall element forces (on the hub along +delta) plus the
-    # reaction of the counterbalance mass to its acceleration relative to the hub centre (thesis
-    # p. 23). The radial element includes the static wheel load.
+    # Force of the wheel on the spindle (energies.py) with the Maxwell forces; phi_H'' as phi_H_acc.
     x_s = [g(n) for n in STATE_NAMES]
-    sidewall_x = to_symbols(g("kx") * u_x + g("cvx") * u_x.diff(t)) + Fmx
-    sidewall_z = to_symbols(kz_local * (Fz / kz + u_z) + g("cvz") * u_z.diff(t)) + Fmz
-    r_cb = on_circle(RH, psi_H + g("theta_mw"))
-    cb_force = (-mw * r_cb.diff(t, 2)).applyfunc(to_symbols)
+    sidewall_x = to_symbols(ring.sidewall[0]) + ring.maxwell[0]
+    sidewall_z = to_symbols(ring.sidewall[1]) + ring.maxwell[1]
+    cb_force = ring.counterbalance.applyfunc(to_symbols)
     cb_force = cb_force.subs(qdd[0], sp.Symbol("phi_H_acc", real=True))
-    road_load = to_symbols(kT * contact_compression + g("cT") * contact_compression.diff(t))
+    road_load = to_symbols(ring.road_load)
     outputs = {
         "Fx_sidewall": sp.expand(sidewall_x),
         "Fz_sidewall": sp.expand(sidewall_z),
         "Fx_counterbalance": sp.expand(cb_force[0]),
         "Fz_counterbalance": sp.expand(cb_force[1]),
         "Fz_road": sp.expand(road_load),
-        "u_x": to_symbols(u_x),
+        "u_x": to_symbols(ring.u_x),
         **lateral_outputs,
     }
 
