@@ -48,7 +48,7 @@ BaseUnit = Callable[[str], tuple[dict[str, int], float]]
 #: table of the native build, the feed-through analysis): not in the FMU.
 DEV_ONLY = {
     *("derive.py", "derive_mechanics.py", "codegen.py", "codegen_c.py", "c_variables.py", "feedthrough.py"),
-    *("energies.py", "force_elements.py"),  # tire, steering
+    *("energies.py", "dynamics.py", "force_elements.py"),  # tire, suspension, steering
 }
 
 

@@ -64,6 +64,7 @@ import sympy as sp
 
 from ..common import codegen, codegen_c
 from ..common.feedthrough import DerivedOutputs
+from .dynamics import bias, generalized_forces, inertia_terms, kinetic_energy
 
 Q_NAMES = ("alpha_uca", "DX_uca", "alpha_lca", "DX_lca", "theta", "phi", "psi")
 
@@ -146,75 +147,21 @@ def derive() -> dict:
     def jac(r: sp.Matrix) -> sp.Matrix:
         return r.jacobian(q)
 
-    def bias(J: sp.Matrix) -> sp.Matrix:
-        """(dJ/dt) qd: the velocity-product part of the acceleration."""
-        v = J * qd
-        return v.jacobian(q) * qd
-
-    bodies = [
-        (P["M_LA"], lca_cg),
-        (P["M_UA"], uca_cg),
-        (P["M_SP"], sp_cg),
-        (P["M_wheel"], wheel_centre),
-    ]
-    M = sp.zeros(7, 7)
-    h = sp.zeros(7, 1)
-    Qg = sp.zeros(7, 1)
-    for m, r in bodies:
-        J = jac(r)
-        M += m * J.T * J
-        h += m * J.T * bias(J)
-        Qg += -m * P["g"] * J[2, :].T
-    # arm rotations about X (Ixx about the CG axis parallel to X, as in App. C)
-    M[2, 2] += P["Ixx_la"]
-    M[0, 0] += P["Ixx_ua"]
-    # spindle rotation
-    Ib = sp.Matrix(
-        [
-            [P["Ib_xx"], P["Ib_xy"], P["Ib_xz"]],
-            [P["Ib_xy"], P["Ib_yy"], P["Ib_yz"]],
-            [P["Ib_xz"], P["Ib_yz"], P["Ib_zz"]],
-        ]
-    )
-    M += W_sp.T * Ib * W_sp
-    w = W_sp * qd
-    h += W_sp.T * (Ib * bias_w(W_sp, q, qd) + w.cross(Ib * w))
+    bodies = [(P["M_LA"], lca_cg), (P["M_UA"], uca_cg), (P["M_SP"], sp_cg), (P["M_wheel"], wheel_centre)]
+    M, h, Qg = inertia_terms(bodies, q, qd, P, W_sp)
 
     c = sp_uj - uca_obj
     A = jac(c)
-    gamma = -bias(A)
+    gamma = -bias(A, q, qd)
 
     J_wc = jac(wheel_centre)
     toe = sp.atan2(-axle[0], axle[1])
 
-    # generalized forces of the force elements and the tire (virtual work of each force)
     u = {n: sp.Symbol(n, real=True) for n in U_NAMES}
     J_cp = jac(contact)
-    J_fy = jac(fy_point)
-    # Tire forces at the wheel centre, the lateral force at its point of application (the contact
-    # patch, or App. C's wheel centre), and the road's moment about the contact normal (global +Z
-    # on a flat road) on the spindle: its virtual work is Mz * omega_Z, so Q = Mz * dOmega_Z/dqd.
-    Q = J_wc.T * sp.Matrix([u["Fx_hub"], 0, u["Fz_hub"]]) + J_fy.T * sp.Matrix([0, u["Fy_contact"], 0])
-    Q += u["Mz_contact"] * W_sp_global[2, :].T
-    d_sp = spring_mount - vec("CHM")
-    l_sp = sp.sqrt((d_sp.T * d_sp)[0])
-    J_sm = jac(spring_mount)
-    grad_sp = (d_sp.T / l_sp) * J_sm  # dl/dq (1x7)
-    spring_tension = P["Ksp"] * (l_sp - P["spring_free"]) + P["Csp"] * (grad_sp * qd)[0]
-    Q += -spring_tension * grad_sp.T
-    # App. C's damper: -Csp times the whole velocity vector of the mount, through the mount's
-    # Jacobian (Dashpot_force . d(LA_SM_inst_XYZ)/dq); it also resists transverse mount motion.
-    Q += -P["Csp_vector"] * J_sm.T * (J_sm * qd)
-    Q[1] += P["F_uca0"] - P["Kuca"] * q[1] - P["Cuca"] * qd[1]
-    Q[3] += P["F_lca0"] - P["Klca"] * q[3] - P["Clca"] * qd[3]
-    inner = vec("TR") + sp.Matrix([0, u["y_rack"], 0])
-    d_tr = sp_tr - inner
-    l_tr = sp.sqrt((d_tr.T * d_tr)[0])
-    J_tr = jac(sp_tr)
-    grad_tr = (d_tr.T / l_tr) * J_tr
-    tr_rate = (grad_tr * qd)[0] - d_tr[1] / l_tr * u["vy_rack"]
-    tr_tension = P["Ktr"] * (l_tr - P["tr_free"]) + P["Ctr"] * tr_rate
-    Q += -tr_tension * grad_tr.T
+    Q, spring_tension, tr_tension, tr_dir = generalized_forces(
+        P, u, q, qd, wheel_centre, fy_point, spring_mount, sp_tr, W_sp_global
+    )
     return {
         "q": q,
         "qd": qd,
@@ -222,7 +169,7 @@ def derive() -> dict:
         "u": u,
         "rhs": Q + Qg - h,
         "tr_tension": sp.Matrix([tr_tension]),
-        "tr_dir": d_tr / l_tr,
+        "tr_dir": tr_dir,
         "spring_tension": sp.Matrix([spring_tension]),
         "M": M,
         "h": h,
@@ -232,19 +179,19 @@ def derive() -> dict:
         "gamma": gamma,
         "wheel_centre": wheel_centre,
         "J_wc": J_wc,
-        "a_wc_bias": bias(J_wc),
+        "a_wc_bias": bias(J_wc, q, qd),
         "J_cp": J_cp,
         "v_cp": J_cp * qd,
         "W_sp_global": W_sp_global,
         "potential_gravity": sum(P["g"] * mb * r[2] for mb, r in bodies),
         "tr_outer": sp_tr,
-        "J_tr": J_tr,
+        "J_tr": jac(sp_tr),
         "spring_mount": spring_mount,
         "J_sm": jac(spring_mount),
         "toe": sp.Matrix([toe]),
         "toe_grad": sp.Matrix([toe]).jacobian(q),
         "R_sp": R_sp,
-        "kinetic_energy": kinetic_energy(bodies, q, qd, P, W_sp, Ib),
+        "kinetic_energy": kinetic_energy(bodies, q, qd, P, W_sp),
     }
 
 
@@ -293,25 +240,6 @@ def fmu_outputs(m: dict) -> DerivedOutputs:
         **dict(zip(Q_NAMES, q, strict=True)),
     }
     return DerivedOutputs(outputs, m["u"], frozenset(q + qd))
-
-
-def bias_w(W: sp.Matrix, q: sp.Matrix, qd: sp.Matrix) -> sp.Matrix:
-    """(dW/dt) qd for the body-frame angular velocity w = W(q) qd."""
-    return (W * qd).jacobian(q) * qd
-
-
-def kinetic_energy(
-    bodies: list, q: sp.Matrix, qd: sp.Matrix, P: dict, W_sp: sp.Matrix, Ib: sp.Matrix
-) -> sp.Expr:
-    """Direct kinetic energy, as App. C writes it (used by the tests, not generated)."""
-    T = 0
-    for m, r in bodies:
-        v = r.jacobian(q) * qd
-        T += m * (v.T * v)[0] / 2
-    T += P["Ixx_la"] * qd[2] ** 2 / 2 + P["Ixx_ua"] * qd[0] ** 2 / 2
-    w = W_sp * qd
-    T += (w.T * Ib * w)[0] / 2
-    return T
 
 
 # --------------------------------------------------------------------------------------------
