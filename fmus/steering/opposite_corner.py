@@ -24,7 +24,7 @@ unit vector; the right tie rod's tension is ``-G``)::
 
 ``a`` is the lateral displacement of the contact point per radian of ``psi`` (minus the caster
 trail), ``w`` the toe (heading of the spin axis) per radian of ``psi``, which is also the lever of
-``Mz`` on ``psi``; the tire terms are those of the tire unit (``fmus.tire.derive._lateral``:
+``Mz`` on ``psi``; the tire terms are those of the tire unit (``fmus.tire.lateral``:
 relaxed slip angle, aligning moment, relaxed turn-slip moment). ``c`` is the kingpin damping that
 gives the reduced corner the left corner's damping ratio of its rack-held toe mode (the control-arm
 bushing dampers reach the toe through the toe/fore-aft coupling that the reduction leaves out).

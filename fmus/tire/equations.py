@@ -17,7 +17,7 @@ Sign conventions (docs/CONTRACT.md, ISO 8855: X forward, Z up, Y left/outboard):
   (and of the counterbalance moving with it) belongs to the suspension's spindle/wheel mass; the
   tread ring's reaches the spindle through these sidewall forces.
 * ``Fy_contact`` and ``Mz_contact`` (the road's force along +Y and moment about +Z at the contact
-  patch) come from the first-order transient slip model of ``derive._lateral`` (Pacejka, "Tire and
+  patch) come from the first-order transient slip model of ``lateral.py`` (Pacejka, "Tire and
   Vehicle Dynamics", 3rd ed., ch. 5 and 7): slip angle ``toe - vy_contact / speed`` relaxed over
   ``relaxation_length``, ``Fy = C_alpha alpha'``, aligning moment ``-pneumatic_trail Fy`` and the
   turn-slip yaw moment ``-C_Mphi toe_rate / speed`` (``C_Mphi = C_Fkappa b^2 / 3``) relaxed over
