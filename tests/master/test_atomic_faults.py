@@ -89,10 +89,12 @@ def test_a_failing_rename_or_chmod_keeps_the_old_file_and_leaves_no_temporary(ca
 #: waits to be signalled in the middle of the write.
 WRITER = textwrap.dedent(
     """
-    import sys, time
+    import signal, sys, time
     from pathlib import Path
     from master.atomic import atomic_path
 
+    # a process started in the background inherits SIGINT ignored; the user's Ctrl-C is meant
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     target = Path(sys.argv[1])
     with atomic_path(target) as tmp, tmp.open("wb") as f:
         f.write(b"new " * 50_000)
