@@ -196,7 +196,8 @@ class Iterative(Algorithm):
         coupling.predict()
         states: list[Any] = []
         try:
-            states += [plan.save_state() for plan in plans]
+            for plan in plans:  # one by one: a failed save still frees those saved before it
+                states.append(plan.save_state())
             change = 0.0
             for iteration in range(1, self.max_iterations + 1):
                 previous = coupling.exchanged()
