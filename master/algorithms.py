@@ -186,6 +186,8 @@ class Iterative(Algorithm):
         max_iterations: int = 50,
     ) -> None:
         super().__init__(order)
+        if max_iterations < 1:
+            raise MasterError(f"max_iterations = {max_iterations}: the iterative scheme needs at least 1")
         self.rtol = rtol
         self.atol = atol
         self.max_iterations = max_iterations

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from master.algorithms import IterationStats, Iterative, StepStatus, make_algorithm
+from master.errors import MasterError
 from master.options import RunOptions
 
 
@@ -149,3 +150,9 @@ def test_a_failed_state_save_propagates_and_frees_the_states_already_saved():
     (save,) = _calls(coupling, "a", "save")
     assert _calls(coupling, "a", "free") == [("a", "free", save[2])]
     assert _calls(coupling, "a", "do_step") == []
+
+
+@pytest.mark.parametrize("budget", [0, -3])
+def test_an_iteration_budget_below_one_is_refused_by_name(budget):
+    with pytest.raises(MasterError, match=rf"max_iterations = {budget}: .* at least 1"):
+        Iterative(max_iterations=budget)
