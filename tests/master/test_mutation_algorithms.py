@@ -3,9 +3,21 @@ them (the FMI calls a plan turns into: save/restore of the FMU state, doStep, re
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import pytest
 
-from master.algorithms import IterationStats, Iterative, StepStatus, make_algorithm
+from master import algorithms
+from master.algorithms import (
+    DONE,
+    GaussSeidel,
+    IterationStats,
+    Iterative,
+    StepStatus,
+    algorithm_class,
+    divergence_advice,
+    make_algorithm,
+)
 from master.errors import MasterError
 from master.options import RunOptions
 
@@ -156,3 +168,59 @@ def test_a_failed_state_save_propagates_and_frees_the_states_already_saved():
 def test_an_iteration_budget_below_one_is_refused_by_name(budget):
     with pytest.raises(MasterError, match=rf"max_iterations = {budget}: .* at least 1"):
         Iterative(max_iterations=budget)
+
+
+def _execution(**rollback: bool) -> SimpleNamespace:
+    """Instances named as the keywords, each whose FMU can or cannot save its state."""
+    return SimpleNamespace(
+        instances=[SimpleNamespace(name=name) for name in rollback],
+        descriptions={
+            name: SimpleNamespace(coSimulation=SimpleNamespace(canGetAndSetFMUstate=can))
+            for name, can in rollback.items()
+        },
+    )
+
+
+def test_a_scheme_that_needs_rollback_names_the_fmu_without_it_and_the_schemes_that_do_not():
+    """Gauss-Seidel and Jacobi are the registered schemes that need no FMU state: the advice."""
+    assert [n for n, c in algorithms.ALGORITHMS.items() if not c.needs_rollback] == ["gauss-seidel", "jacobi"]
+    with pytest.raises(MasterError) as refused:
+        make_algorithm("iterative").check(_execution(a=True, b=False, c=False))
+    assert str(refused.value) == (
+        "component 'b': the iterative algorithm needs fmi2GetFMUstate/fmi2SetFMUstate, which this FMU"
+        " does not offer (canGetAndSetFMUstate=false); use gauss-seidel or jacobi"
+    )
+    make_algorithm("iterative").check(_execution(a=True, b=True))
+    make_algorithm("jacobi").check(_execution(a=False, b=False))  # needs no state: no refusal
+
+
+def test_the_advice_after_a_divergence_names_the_iterating_schemes_unless_there_is_none(monkeypatch):
+    assert divergence_advice("gauss-seidel") == divergence_advice("Jacobi") == " or the iterative algorithm"
+    assert divergence_advice("iterative") == ""  # it iterates already
+    schemes = {n: c for n, c in algorithms.ALGORITHMS.items() if not c.iterates}
+    monkeypatch.setattr(algorithms, "ALGORITHMS", {**schemes, "implicit": Iterative, "strong": Iterative})
+    assert divergence_advice("jacobi") == " or the implicit or strong algorithm"  # two iterating ones
+    monkeypatch.setattr(algorithms, "ALGORITHMS", schemes)  # a registry without an iterating one
+    assert divergence_advice("gauss-seidel") == ""
+
+
+def test_a_scheme_is_found_by_its_name_in_any_case_and_with_underscores():
+    assert algorithm_class("Gauss_Seidel") is GaussSeidel
+    scheme = make_algorithm("GAUSS_SEIDEL")
+    assert isinstance(scheme, GaussSeidel) and scheme.name == "gauss-seidel"
+    with pytest.raises(MasterError, match="unknown algorithm 'gauss seidel'; choose gauss-seidel, jacobi"):
+        algorithm_class("gauss seidel")
+
+
+def test_a_scheme_made_directly_has_no_name_no_coupling_and_steps_nothing_before_it_starts():
+    """The name is the registry's key, which make_algorithm gives; until start there are no plans."""
+    scheme = GaussSeidel()
+    assert scheme.name == "" and scheme.coupling is None and scheme.plans == []
+    assert scheme.step(0.0, 0.1) is DONE
+
+
+def test_an_order_that_does_not_name_each_component_once_is_refused_with_both_lists():
+    scheme = GaussSeidel(["a", "a"])
+    with pytest.raises(ValueError) as refused:
+        scheme.check(_execution(a=True, b=True))
+    assert str(refused.value) == "order ['a', 'a'] must name each component once: ['a', 'b']"
