@@ -102,8 +102,9 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
 
 @pytest.hookimpl(trylast=True)
 def pytest_unconfigure(config: pytest.Config) -> None:
-    """Leave without the interpreter teardown that pythonfmu 0.7.0 corrupts (see exit_process)."""
+    """Leave without the interpreter teardown that pythonfmu 0.7.0 corrupts (see exit_process);
+    not under mutmut, which runs pytest in its own process and ends that itself."""
     from nibble.fmu_run import exit_process, pythonfmu_loaded
 
-    if pythonfmu_loaded():
+    if pythonfmu_loaded() and "mutmut" not in sys.modules:
         exit_process(_exit_status["code"])
