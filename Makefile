@@ -52,5 +52,12 @@ fuzz: build
 	  else echo "no clang: run 'sudo apt-get install clang' (libFuzzer comes with it)"; exit 1; fi; }
 	$(BIN)/python fuzz/run.py --seconds $(FUZZ_SECONDS)
 
+# mutmut on the master's core (monitor, coupling, atomic, algorithms) against its in-process tests
+# (tools/mutation.py; selection in pyproject.toml); report to results/MUTATION.md. Not part of `make test`.
+MUTATION_CHILDREN ?= 2
+.PHONY: mutation
+mutation: build
+	$(BIN)/python tools/mutation.py --max-children $(MUTATION_CHILDREN)
+
 clean:
 	rm -rf dist build *.egg-info
