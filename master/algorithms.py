@@ -186,6 +186,8 @@ class Iterative(Algorithm):
         max_iterations: int = 50,
     ) -> None:
         super().__init__(order)
+        if max_iterations < 1:
+            raise MasterError(f"max_iterations = {max_iterations}: the iterative scheme needs at least 1")
         self.rtol = rtol
         self.atol = atol
         self.max_iterations = max_iterations
@@ -196,7 +198,8 @@ class Iterative(Algorithm):
         coupling.predict()
         states: list[Any] = []
         try:
-            states += [plan.save_state() for plan in plans]
+            for plan in plans:  # one by one: a failed save still frees those saved before it
+                states.append(plan.save_state())
             change = 0.0
             for iteration in range(1, self.max_iterations + 1):
                 previous = coupling.exchanged()
