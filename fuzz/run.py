@@ -4,7 +4,7 @@
 * ``calls``: call sequences, SetReal/DoStep/GetReal/Get-/SetFMUstate/serialize/Reset/... (fuzz_calls.c).
 
 For each unit the runtime and unit sources are staged as the native build stages them
-(``nibble.native_build.stage_sources``), with a ``fuzz_unit.h`` written from the unit's
+(``fmus.packaging.native_fmu.stage_sources``), with a ``fuzz_unit.h`` written from the unit's
 declarations (GUID, value references, the declared range of each output and state), and linked
 with one target by clang (``-fsanitize=fuzzer,address,undefined``). Each target runs for
 ``--seconds`` from the seed corpus in fuzz/corpus/<target>/<Unit>/ (kept in the repository; a
@@ -35,7 +35,8 @@ sys.path.insert(0, str(REPO))
 
 from fmus.common import c_variables  # noqa: E402
 from fmus.registry import Unit  # noqa: E402
-from nibble import native_build  # noqa: E402
+from fmus.packaging import native_fmu  # noqa: E402
+from nibble.defaults import NATIVE_DIST  # noqa: E402
 from nibble.results_io import write_text_atomic  # noqa: E402
 
 FUZZ = Path(__file__).resolve().parent
@@ -90,7 +91,7 @@ def unit_header(unit: Unit, guid: str) -> str:
 def build_target(unit: Unit, target: str, cc: str) -> Path:
     work = BUILD / unit.model_identifier
     guid = f"nibble-fuzz-{unit.model_identifier}"
-    staged = native_build.stage_sources(unit, work / "src", guid)
+    staged = native_fmu.stage_sources(unit, work / "src", guid)
     (staged.directory / "fuzz_unit.h").write_text(unit_header(unit, guid))
     binary = work / target
     sources = [str(staged.directory / c) for c in staged.c_files] + [str(FUZZ / f"fuzz_{target}.c")]
@@ -147,7 +148,7 @@ def state_seeds(unit: Unit) -> list[bytes]:
     from master.execution import open_fmu
 
     seeds = []
-    with open_fmu(native_build.NATIVE_DIST / f"{unit.model_identifier}.fmu") as fmu:
+    with open_fmu(NATIVE_DIST / f"{unit.model_identifier}.fmu") as fmu:
         fmu.initialize(0.0, None)
         done = 0
         for steps in (0, 20, 180):
@@ -182,7 +183,7 @@ def calls_seeds() -> list[bytes]:
 
 
 def write_seeds() -> None:
-    for unit in native_build.native_units():
+    for unit in native_fmu.native_units():
         for target, seeds in (("state", state_seeds(unit)), ("calls", calls_seeds())):
             folder = CORPUS / target / unit.model_identifier
             shutil.rmtree(folder, ignore_errors=True)
@@ -234,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
         write_seeds()
         return 0
     cc = clang()
-    units = [u for u in native_build.native_units() if not args.units or u.model_identifier in args.units]
+    units = [u for u in native_fmu.native_units() if not args.units or u.model_identifier in args.units]
     records = []
     for unit in units:
         for target in TARGETS:
