@@ -77,29 +77,23 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return run_default_case(Path(args.out), supervise=args.own_process)
 
 
+# `nibble bench --<flag>`: the module of nibble.bench and its function, imported when asked for.
+SINGLE_BENCHMARKS = {
+    "convergence": ("convergence", "run_convergence_benchmark"),
+    "startup": ("commands", "run_startup_benchmark"),
+    "memory": ("memory", "run_memory_benchmark"),
+    "native": ("native", "run_native_benchmarks"),
+}
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_benchmarks
 
-    if args.convergence:
-        from .bench.convergence import run_convergence_benchmark
-
-        run_convergence_benchmark(check_output_folder(args.out))
-        return 0
-    if args.startup:
-        from .bench.commands import run_startup_benchmark
-
-        run_startup_benchmark(check_output_folder(args.out))
-        return 0
-    if args.memory:
-        from .bench.memory import run_memory_benchmark
-
-        run_memory_benchmark(check_output_folder(args.out))
-        return 0
-    if args.native:
-        from .bench.native import run_native_benchmarks
-
-        run_native_benchmarks(check_output_folder(args.out))
-        return 0
+    for flag, (module, function) in SINGLE_BENCHMARKS.items():
+        if getattr(args, flag):
+            benchmark = getattr(importlib.import_module(f".bench.{module}", __package__), function)
+            benchmark(check_output_folder(args.out))
+            return 0
     return run_benchmarks(
         check_output_folder(args.out),
         steps=args.steps,

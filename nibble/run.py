@@ -23,7 +23,7 @@ import contextlib
 import json
 import sys
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -75,24 +75,17 @@ class RunRequest:
 
     @classmethod
     def from_arguments(cls, args: argparse.Namespace) -> RunRequest:
+        """The request of ``nibble run``'s arguments: the fields named as the options, and four
+        that the options name otherwise or that need a type."""
+        same_name = {f.name: getattr(args, f.name) for f in fields(cls) if hasattr(args, f.name)}
         return cls(
-            system=None if args.system is None else Path(args.system),
-            speed_mph=args.speed_mph,
-            imbalance_g=args.imbalance_g,
-            duration=args.duration,
-            step=args.step,
-            algorithm=args.algorithm,
-            extrapolation=args.extrapolation,
-            overrides=tuple(args.set or ()),
-            monolithic=args.monolithic,
-            out=Path(args.out),
-            plot=args.plot,
-            allow_unconnected=args.allow_unconnected_inputs,
-            parameter_set=args.parameter_set,
-            build=args.build,
-            record=args.record,
-            output_interval=args.output_interval,
-            command_line=getattr(args, "command_line", "nibble run"),
+            **same_name
+            | {
+                "system": None if args.system is None else Path(args.system),
+                "overrides": tuple(args.set or ()),
+                "out": Path(args.out),
+                "allow_unconnected": args.allow_unconnected_inputs,
+            }
         )
 
     @property

@@ -107,26 +107,24 @@ def ring_model(g: Callable[[str], sp.Symbol]) -> RingModel:
     # Force of the wheel on the spindle (derive.py adds the Maxwell forces): sidewall springs and
     # dampers, the radial one with the static wheel load, and the reaction of the counterbalance
     # mass to its acceleration relative to the hub centre (thesis p. 23); the road's load.
-    sidewall = (
-        g("kx") * u_x + g("cvx") * u_x.diff(t),
-        kz_local * (Fz / kz + u_z) + g("cvz") * u_z.diff(t),
-    )
     r_cb = on_circle(RH, psi_H + g("theta_mw"))
-    road_load = kT * contact_compression + g("cT") * contact_compression.diff(t)
     return RingModel(
         t=t,
         q=q,
         x_H=x_H,
         z_H=z_H,
         spin=spin,
+        road_load=kT * contact_compression + g("cT") * contact_compression.diff(t),
         kinetic=T,
         potential=V,
         dissipation=D,
         forces=Q,
+        counterbalance=-mw * r_cb.diff(t, 2),
         u_x=u_x,
         deltas=deltas,
         maxwell=maxwell,
-        sidewall=sidewall,
-        counterbalance=-mw * r_cb.diff(t, 2),
-        road_load=road_load,
+        sidewall=(
+            g("kx") * u_x + g("cvx") * u_x.diff(t),
+            kz_local * (Fz / kz + u_z) + g("cvz") * u_z.diff(t),
+        ),
     )

@@ -28,13 +28,7 @@ def held_input_sequence(p: dict, h: float, a_fresh: bool, b_fresh: bool) -> np.n
     assert not (a_fresh and b_fresh)  # one of the two steps first
     phi_a, phi_b = toy.step_matrices(h, p)
     kc = p["b.kc"]
-    x1, v1, x2, v2, e = (
-        p["a.x1_start"],
-        p["a.v1_start"],
-        p["b.x2_start"],
-        p["b.v2_start"],
-        p["b.elongation_start"],
-    )
+    x1, v1, x2, v2, e = toy.initial_state(p)
     rows = [[x1, v1, x2, v2, kc * e]]
     for _ in range(STEPS):
         force = kc * e

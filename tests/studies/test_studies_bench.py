@@ -93,3 +93,23 @@ def test_benchmarks_markdown_reports_ratios_and_targets():
     assert "**1.67x**" in text and "| >= 1.8 | no |" in text
     assert "| Tire | 500.0 |" in text
     assert "2 x 3.00 / 3.50 = 1.71" in text  # per-run slowdown from contention bounds the speed-up
+
+
+@pytest.mark.parametrize(
+    ("flag", "module", "function"),
+    [
+        ("--convergence", "nibble.bench.convergence", "run_convergence_benchmark"),
+        ("--startup", "nibble.bench.commands", "run_startup_benchmark"),
+        ("--memory", "nibble.bench.memory", "run_memory_benchmark"),
+        ("--native", "nibble.bench.native", "run_native_benchmarks"),
+    ],
+)
+def test_each_bench_flag_runs_its_benchmark_into_out(flag, module, function, tmp_path, monkeypatch):
+    import importlib
+
+    from nibble import cli
+
+    called = []
+    monkeypatch.setattr(importlib.import_module(module), function, lambda out: called.append(out))
+    assert cli.main(["bench", flag, "--out", str(tmp_path)]) == 0
+    assert called == [tmp_path]

@@ -154,6 +154,12 @@ def step_matrices(h: float, p: dict = PARAMETERS) -> tuple[np.ndarray, np.ndarra
     return phi_a, phi_b
 
 
+def initial_state(p: dict = PARAMETERS) -> tuple[float, float, float, float, float]:
+    """x1, v1, x2, v2 and the coupling spring's elongation at t = 0, from the start parameters."""
+    names = ("a.x1_start", "a.v1_start", "b.x2_start", "b.v2_start", "b.elongation_start")
+    return tuple(p[name] for name in names)
+
+
 def monolithic_held_solution(
     h: float, n_steps: int, w_old: float, w_new: float, p: dict = PARAMETERS
 ) -> np.ndarray:
@@ -165,13 +171,7 @@ def monolithic_held_solution(
     assert p["b.cc"] == 0.0
     kc = p["b.kc"]
     phi_a, phi_b = step_matrices(h, p)
-    x1, v1, x2, v2, e = (
-        p["a.x1_start"],
-        p["a.v1_start"],
-        p["b.x2_start"],
-        p["b.v2_start"],
-        p["b.elongation_start"],
-    )
+    x1, v1, x2, v2, e = initial_state(p)
     F = kc * e
     rows = [[x1, v1, x2, v2, F]]
     for _ in range(n_steps):
