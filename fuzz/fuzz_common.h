@@ -112,8 +112,11 @@ static void check_calculated(fmi2Component c)
         fmi2Real value;
         if (fmi2GetReal(c, &FUZZ_CALCULATED[k].vr, 1, &value) != fmi2OK)
             continue;
-        if (isnan(value) || value < FUZZ_CALCULATED[k].minimum || value > FUZZ_CALCULATED[k].maximum)
+        if (isnan(value) || value < FUZZ_CALCULATED[k].minimum || value > FUZZ_CALCULATED[k].maximum) {
+            fprintf(stderr, "fmi2OK with %s = %.17g, outside [%g, %g]\n", FUZZ_CALCULATED[k].name, value,
+                    FUZZ_CALCULATED[k].minimum, FUZZ_CALCULATED[k].maximum);
             abort();
+        }
     }
 }
 

@@ -11,6 +11,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from native_support import NATIVE_MODELS
 
+from master.errors import FMUError
 from master.execution import open_fmu
 
 BUILDS = ("pythonfmu", "native")
@@ -151,3 +152,32 @@ def test_a_start_time_that_is_no_number_is_refused(fmu_path, native_fmu, build):
         assert any("startTime = nan is invalid: it must be a finite number" in m for m in fmu.log), list(
             fmu.log
         )
+
+
+@pytest.mark.parametrize("build", BUILDS)
+def test_an_amplitude_start_past_its_limit_is_refused_and_no_infinite_variance_is_read(
+    fmu_path, native_fmu, build
+):
+    """A fuzz finding (fuzz/regressions/Steering): F_rack_amplitude_start had no upper limit, so
+    1e300 set after fmi2Reset gave an initial F_rack_variance of 0.5 * 1e600 = inf, which the native
+    build then returned with fmi2OK. The start is now at most half F_rack_amplitude's range."""
+    with open_fmu(_fmu(fmu_path, native_fmu, "Steering", build)) as fmu:
+        fmu.initialize(0.0, 1.0)
+        fmu.fmu.reset()
+        fmu.setup(0.0, 1.0)
+        fmu.set({"F_rack_amplitude_start": 1e300}, check=False)
+        try:
+            fmu.exit_initialization()
+            fmu.fmu.doStep(0.0, 1e-3)
+        except (FMICallException, FMUError):
+            pass  # native: exit refused; pythonfmu: the step refused
+        else:
+            pytest.fail("a start of 1e300 N was taken")
+        try:
+            (variance,) = fmu.get(["F_rack_variance"])
+        except Exception:  # noqa: BLE001 - a refused read is no value returned
+            variance = 0.0
+        assert math.isfinite(variance) and variance <= 1e10
+        assert any(
+            "F_rack_amplitude_start = 1e+300 is invalid: it must be <= 50000 N" in m for m in fmu.log
+        ), list(fmu.log)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib.util
 import re
 import shutil
+import subprocess
 
 import pytest
 
@@ -28,9 +29,7 @@ def test_the_harness_bounds_every_output_and_state_by_its_declared_range(harness
     state of the unit's declarations is among them, with its declared range."""
     header = harness.unit_header(unit, "guid-of-the-test")
     assert '#define FUZZ_GUID "guid-of-the-test"' in header
-    rows = {
-        name: (low, high) for low, high, name in re.findall(r"\{\d+, (\S+), (\S+)\}, /\* (\w+) \*/", header)
-    }
+    rows = {name: (low, high) for low, high, name in re.findall(r'\{\d+, (\S+), (\S+), "(\w+)"\},', header)}
     for signal in (*unit.model.STATES, *unit.model.OUTPUTS):
         low = "-INFINITY" if signal.minimum is None else repr(float(signal.minimum))
         high = "INFINITY" if signal.maximum is None else repr(float(signal.maximum))
@@ -38,9 +37,19 @@ def test_the_harness_bounds_every_output_and_state_by_its_declared_range(harness
 
 
 @pytest.mark.slow
-def test_a_fuzz_target_compiles_and_links_with_the_sanitizers(harness):
+def test_each_input_that_once_crashed_a_target_runs_clean(harness):
+    """fuzz/regressions/<unit>/<target>-*: the inputs of past findings, replayed by the target they
+    crashed (compiled with libFuzzer and the sanitizers). calls-amplitude-start-1e300: Steering
+    accepted F_rack_amplitude_start = 1e300 after fmi2Reset and then returned F_rack_variance = inf
+    with fmi2OK in the Error state."""
     if shutil.which("clang") is None:
         pytest.skip("clang is not installed (`make system-deps` installs it)")
-    steering = next(u for u in native_fmu.native_units() if u.model_identifier == "Steering")
-    binary = harness.build_target(steering, "state", harness.clang())
-    assert binary.is_file() and binary.stat().st_size > 0
+    found = sorted(harness.REGRESSIONS.glob("*/*-*"))
+    assert found, "no regression inputs"
+    for unit in native_fmu.native_units():
+        for target in ("state", "calls"):
+            inputs = sorted((harness.REGRESSIONS / unit.model_identifier).glob(f"{target}-*"))
+            if inputs:
+                binary = harness.build_target(unit, target, harness.clang())
+                done = subprocess.run([str(binary), *map(str, inputs)], capture_output=True, text=True)
+                assert done.returncode == 0, done.stderr[-3000:]

@@ -159,14 +159,17 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component component)
     NibbleStatus status = instance_build_model(c, &r);
     if (status == NIBBLE_OK)
         status = instance_check_inputs(c, &r);
+    /* Into scratch: a refused initial state (e.g. a start value past its range) must not become
+     * the state fmi2GetReal reads in the Error state. */
     if (status == NIBBLE_OK)
-        status = code->initial_state(c->model, c->header->time, c->u, c->x, &r);
+        status = code->initial_state(c->model, c->header->time, c->u, c->scratch_x, &r);
     if (status == NIBBLE_OK)
-        status = instance_compute_outputs(c, &r);
+        status = instance_compute_outputs_of(c, c->header->time, c->scratch_x, &r);
     if (status == NIBBLE_OK)
-        status = instance_check_ranges(c, c->x, NULL, c->scratch_y, 0, &r);
+        status = instance_check_ranges(c, c->scratch_x, NULL, c->scratch_y, 0, &r);
     if (status != NIBBLE_OK)
         return instance_fail(c, "initialization failed", r.text);
+    memcpy(c->x, c->scratch_x, c->unit->n_states * sizeof(double));
     memcpy(c->y, c->scratch_y, c->unit->n_outputs * sizeof(double));
     c->header->outputs_stale = 0;
     c->phase = PHASE_STEP;
