@@ -39,7 +39,7 @@ def outside(values: Mapping[str, float], bounds: Mapping[str, tuple[float, float
 
 #: (model, inputs held, how the unit ends it, the words of its message). "input": the first step
 #: is refused; "range": steps run until one would leave a range (every accepted one within them).
-ISSUE_CASES = [
+ONCE_ACCEPTED_CASES = [
     # was OK for 15-22 steps while x_hub ran to 1.8 m, later -5.7e130 m
     ("Suspension", {"Fz_hub": 1e6}, "input", "Fz_hub = 1000000.0 is invalid: it must be <= 100000 N"),
     ("Suspension", {"Fz_hub": 1e5}, "range", "outside its physical range"),  # the largest accepted load
@@ -57,7 +57,7 @@ ISSUE_CASES = [
 
 
 @pytest.mark.parametrize("build", BUILDS)
-@pytest.mark.parametrize(("model", "inputs", "ended_by", "words"), ISSUE_CASES)
+@pytest.mark.parametrize(("model", "inputs", "ended_by", "words"), ONCE_ACCEPTED_CASES)
 def test_an_absurd_input_or_state_is_refused_never_returned_with_ok(
     fmu_path, native_fmu, model, inputs, ended_by, words, build
 ):
