@@ -121,6 +121,8 @@ def run_target(binary: Path, unit: Unit, target: str, seconds: float) -> dict[st
         for found in regressions:
             shutil.copyfile(found, work_corpus / found.name)
     command = [str(binary), *options, f"-artifact_prefix={artifacts}", str(work_corpus), str(seeds)]
+    for stale in (*binary.parent.glob(f"{target}-crash-*"), *binary.parent.glob(f"{target}-leak-*")):
+        stale.unlink()  # an earlier run's finding is no finding of this one
     began = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True)
     wall = time.perf_counter() - began

@@ -53,3 +53,15 @@ def test_each_input_that_once_crashed_a_target_runs_clean(harness):
                 binary = harness.build_target(unit, target, harness.clang())
                 done = subprocess.run([str(binary), *map(str, inputs)], capture_output=True, text=True)
                 assert done.returncode == 0, done.stderr[-3000:]
+
+
+def test_a_run_counts_only_its_own_findings(harness, tmp_path):
+    """A crash input an earlier run left beside the target is no finding of this run (it was
+    counted again, and a clean run reported one crash)."""
+    target = tmp_path / "calls"
+    target.write_text("#!/bin/sh\nexit 0\n")  # a target that finds nothing
+    target.chmod(0o755)
+    (tmp_path / "calls-crash-0123").write_bytes(b"\x01")
+    steering = next(u for u in native_fmu.native_units() if u.model_identifier == "Steering")
+    record = harness.run_target(target, steering, "calls", 0.1)
+    assert record["exit"] == 0 and record["crashes"] == []
