@@ -87,6 +87,25 @@ def front_corner_archive() -> Path:
     return ensure_built() / f"{SYSTEM_NAME}.ssp"
 
 
+@pytest.fixture(scope="session")
+def native_archive(front_corner_archive: Path) -> Path:
+    """``dist/FrontCorner-native.ssp``, packed from freshly built native FMUs: the same system and
+    sets as the pythonfmu archive, with units equal to its to 1e-9 (tests/native), and steps 100x
+    cheaper; the checks of a tool's reading of the SSD and its sets run on it."""
+    from fmus.packaging import native_fmu
+    from nibble import dist
+    from nibble.defaults import NATIVE_DIST
+    from nibble.system import pack_native_front_corner
+
+    if native_fmu.compiler() is None:
+        pytest.skip("no C compiler: no native FMUs")
+    for unit in native_fmu.native_units():
+        target = NATIVE_DIST / f"{unit.model_identifier}.fmu"
+        if not target.exists() or target.stat().st_mtime < front_corner_archive.stat().st_mtime:
+            dist.build_native_fmu(unit)
+    return pack_native_front_corner()
+
+
 @pytest.fixture
 def nibble_main(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capfd: pytest.CaptureFixture) -> Callable:
     """``nibble_main("run", "--duration", "0.2")``: ``nibble.cli.main`` called in this process,
@@ -120,11 +139,25 @@ def nibble_main(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capfd: pytest.C
 MARKER_OF_FIXTURE = {"cli": "subprocess", "start": "subprocess", "cluster": "cluster"}
 
 
+def _uses_a_module_fixture_of_its_own(item: pytest.Item) -> bool:
+    module = getattr(getattr(item, "module", None), "__name__", None)
+    definitions = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
+    return any(
+        d.scope == "module" and getattr(d.func, "__module__", None) == module
+        for defs in definitions.values()
+        for d in defs
+    )
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         for fixture in getattr(item, "fixturenames", ()):
             if fixture in MARKER_OF_FIXTURE:
                 item.add_marker(MARKER_OF_FIXTURE[fixture])
+        # A module fixture (a derivation, a set of reference runs) is made once per worker that
+        # runs one of its tests: the module's tests that use one share a worker (--dist loadgroup).
+        if item.get_closest_marker("xdist_group") is None and _uses_a_module_fixture_of_its_own(item):
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
 
 
 def _starts_python(args: object) -> bool:

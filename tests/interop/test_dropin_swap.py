@@ -126,12 +126,21 @@ def fixed_hub_harmonics(fmu_path) -> dict[str, float]:
 
 
 @pytest.fixture(scope="module")
-def tire_harmonics(fmu_path) -> dict[str, float]:
-    return fixed_hub_harmonics(fmu_path)
+def native_units(native_archive):
+    """The native build's FMU of each unit: the swap is of one FMU for another, whichever build
+    (the native units equal the pythonfmu ones to 1e-9, tests/native), and their runs are fast."""
+    from nibble.defaults import NATIVE_DIST
+
+    return lambda model: NATIVE_DIST / f"{model}.fmu"
 
 
 @pytest.fixture(scope="module")
-def runs(fmu_path, tire_harmonics, tmp_path_factory) -> dict[str, object]:
+def tire_harmonics(native_units) -> dict[str, float]:
+    return fixed_hub_harmonics(native_units)
+
+
+@pytest.fixture(scope="module")
+def runs(native_units, tire_harmonics, tmp_path_factory) -> dict[str, object]:
     """The same master.run call on the original system and on two playback systems."""
     root = tmp_path_factory.mktemp("dropin_swap")
     # as the F150 set's Tire; no rim weight: the harmonics replay the ring's imbalance
@@ -144,7 +153,7 @@ def runs(fmu_path, tire_harmonics, tmp_path_factory) -> dict[str, object]:
     }
     return {
         label: run(
-            write_swapped_system(root / f"case{i}", fmu_path, p),
+            write_swapped_system(root / f"case{i}", native_units, p),
             **RUN,
             parameters=SAME_LATERAL_MODEL if p is None else None,
         )

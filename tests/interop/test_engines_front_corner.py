@@ -11,11 +11,13 @@ Two kinds of check:
   from the inputs' start values. The two agree when the outputs at t = 0 equal those start values
   (the static equilibrium), so this check puts the 28 g on the tread ring, where it acts through
   the sidewalls and not at t = 0 (a rim weight pulls on the spindle from the first instant).
-* Stock: the unchanged archive in libcosim's own SSP loader and in Ecos's own command
-  line, nothing applied by us, 4 s at 1 ms. libcosim applies the SSD's first set (F150), the ecos
-  CLI the set named by ``--parameterSet``; Ecos's C API applies none, which gives the same answer
-  because the FMUs' start values are the F150 set. The first-order SW acceleration and tie-rod
-  force must be within 2 % of ``nibble run --algorithm jacobi`` on the same set.
+* Stock: the unchanged native archive (the SSD and sets of the pythonfmu one, whose units it
+  equals to 1e-9) in libcosim's own SSP loader and in Ecos's own command line, nothing applied
+  by us, 4 s at 0.5 ms (the pythonfmu FMUs in both engines: the API check above). libcosim
+  applies the SSD's first set (F150), the ecos CLI the set named by ``--parameterSet``; Ecos's
+  C API applies none, which gives the same answer because the FMUs' start values are the F150
+  set. The first-order SW acceleration and tie-rod force must be within 2 % of
+  ``nibble run --algorithm jacobi`` on the same set.
 """
 
 from __future__ import annotations
@@ -104,12 +106,12 @@ def test_ecos_reports_feedthrough_outputs_after_the_exchange(front_corner_ssp, j
 
 
 @pytest.fixture(scope="module")
-def ours_jacobi(front_corner_ssp):
+def ours_jacobi(native_archive):
     """``nibble run --algorithm jacobi`` on each set: the references of the stock runs."""
     summaries = {}
     for name in ("F150", "Thesis"):
         result = master_run(
-            front_corner_ssp,
+            native_archive,
             stop_time=STOCK_DURATION,
             step=STOCK_STEP,
             algorithm="jacobi",
@@ -144,9 +146,9 @@ def _stock(engine: str, ssp: Path, parameter_set: str | None = None):
     ],
 )
 def test_stock_engine_on_the_unchanged_archive_agrees_within_2_percent(
-    front_corner_ssp, ours_jacobi, engine, parameter_set, reference
+    native_archive, ours_jacobi, engine, parameter_set, reference
 ):
-    theirs = _stock(engine, front_corner_ssp, parameter_set)
+    theirs = _stock(engine, native_archive, parameter_set)
     ours = ours_jacobi[reference]
     assert ours.sw_acc_deg_s2 > 100.0  # a real nibble (f150 167, thesis 1963 deg/s2), not two zeros agreeing
     assert theirs.sw_acc_deg_s2 == pytest.approx(ours.sw_acc_deg_s2, rel=0.02)

@@ -30,10 +30,12 @@ STEP, STOP = 5e-4, 4.0  # the SSD's default step (at 1 ms Jacobi is self-excited
 
 
 @pytest.fixture(scope="module")
-def ours(front_corner_archive):
+def ours(native_archive):
+    """``nibble run`` on each case, on the native build (equal to the pythonfmu one to 1e-9)."""
+
     def summary(algorithm: str, parameter_set: str = "F150"):
         result = run(
-            front_corner_archive,
+            native_archive,
             stop_time=STOP,
             step=STEP,
             algorithm=algorithm,
@@ -48,23 +50,6 @@ def ours(front_corner_archive):
     found = {algorithm: summary(algorithm) for algorithm in ("jacobi", "gauss-seidel")}
     found["jacobi", "Thesis"] = summary("jacobi", "Thesis")
     return found
-
-
-@pytest.fixture(scope="module")
-def native_archive(front_corner_archive) -> Path:
-    """``dist/FrontCorner-native.ssp``, packed from freshly built native FMUs."""
-    from fmus.packaging import native_fmu
-    from nibble import dist
-    from nibble.defaults import NATIVE_DIST
-    from nibble.system import pack_native_front_corner
-
-    if native_fmu.compiler() is None:
-        pytest.skip("no C compiler: no native FMUs")
-    for unit in native_fmu.native_units():
-        target = NATIVE_DIST / f"{unit.model_identifier}.fmu"
-        if not target.exists() or target.stat().st_mtime < front_corner_archive.stat().st_mtime:
-            dist.build_native_fmu(unit)
-    return pack_native_front_corner()
 
 
 def test_fmpy_simulate_ssp_runs_the_unchanged_archive_within_2_percent(front_corner_archive, ours):
@@ -101,18 +86,15 @@ def test_the_plain_fmpy_example_agrees_with_nibble_run_gauss_seidel(front_corner
     assert printed == pytest.approx(ours["gauss-seidel"].sw_acc_deg_s2, rel=0.02)
 
 
-@pytest.mark.parametrize("build", ["pythonfmu", "native"])
 @pytest.mark.parametrize("set_name", ["F150", "Thesis"])
-def test_fmpy_simulate_ssp_applies_each_shipped_parameter_set(
-    request, front_corner_archive, ours, build, set_name
-):
-    """The call a user of FMPy makes: ``simulate_ssp(..., parameter_set=read_ssv(...))``."""
+def test_fmpy_simulate_ssp_applies_each_shipped_parameter_set(native_archive, ours, set_name):
+    """The call a user of FMPy makes: ``simulate_ssp(..., parameter_set=read_ssv(...))``, on the
+    native archive (the SSD and its sets are the pythonfmu archive's; FMPy on that one, above)."""
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import read_ssv
 
-    archive = front_corner_archive if build == "pythonfmu" else request.getfixturevalue("native_archive")
-    parameter_set = read_ssv(str(archive), f"resources/{set_name}.ssv")
-    rows = simulate_ssp(str(archive), stop_time=STOP, step_size=STEP, parameter_set=parameter_set)
+    parameter_set = read_ssv(str(native_archive), f"resources/{set_name}.ssv")
+    rows = simulate_ssp(str(native_archive), stop_time=STOP, step_size=STEP, parameter_set=parameter_set)
     theirs = nibble_summary(rows["time"] + STEP, {k: rows[k] for k in SUMMARY_VARIABLES})
     reference = ours["jacobi"] if set_name == "F150" else ours["jacobi", set_name]
     assert theirs.sw_acc_deg_s2 == pytest.approx(reference.sw_acc_deg_s2, rel=0.02)

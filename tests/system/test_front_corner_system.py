@@ -118,7 +118,10 @@ def test_a_connector_naming_no_fmu_variable_fails_before_simulating(front_corner
 def test_cosimulation_converges_to_the_monolithic_reference(front_corner):
     system = load_system(front_corner)
     parameters = {IMBALANCE: 0.028}
-    reference = monolithic_from_system(system, equations, parameters).simulate(0.3, 5e-4)
+    # rtol 1e-6: the errors (0.053 and 0.026) agree to six digits with a 1e-8 reference
+    reference = monolithic_from_system(system, equations, parameters).simulate(
+        0.3, 5e-4, rtol=1e-6, atol=1e-8
+    )
     target = reference.columns["steering.sw_angle"]
     errors = []
     for step in (5e-4, 2.5e-4):  # the SSD's default step and half of it

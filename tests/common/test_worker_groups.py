@@ -1,0 +1,39 @@
+"""The suite's own scheduling on xdist workers (tests/conftest.py): a module fixture is made on
+one worker only, as each one can take seconds (a set of reference runs, a derivation)."""
+
+from __future__ import annotations
+
+import pytest
+
+
+def test_the_tests_of_a_module_fixture_share_one_worker_group(request):
+    groups: dict[str, set[str]] = {}
+    checked = 0
+    for item in request.session.items:
+        definitions = getattr(item, "_fixtureinfo", None)
+        if definitions is None:
+            continue
+        module = item.module.__name__
+        for defs in definitions.name2fixturedefs.values():
+            for d in defs:
+                if d.scope == "module" and getattr(d.func, "__module__", None) == module:
+                    names = {m.args[0] for m in item.iter_markers("xdist_group")}
+                    assert names, f"{item.nodeid} uses the module fixture {d.argname} and has no worker group"
+                    groups.setdefault(f"{module}.{d.argname}", set()).update(names)
+                    checked += 1
+    assert checked, "no test with a module fixture collected (this module has one)"
+    # each fixture's tests in one group, unless a derivation's group already holds some
+    split = {
+        f: g for f, g in groups.items() if len(g) > 1 and not any(n.startswith("derivation-") for n in g)
+    }
+    assert not split, split
+
+
+@pytest.fixture(scope="module")
+def one_per_worker() -> int:
+    return 1
+
+
+def test_this_module_fixtures_test_is_in_this_modules_group(request, one_per_worker):
+    names = {m.args[0] for m in request.node.iter_markers("xdist_group")}
+    assert one_per_worker == 1 and names == {"tests/common/test_worker_groups.py"}
