@@ -7,7 +7,7 @@ import os
 import subprocess
 import sys
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -89,21 +89,18 @@ def front_corner_archive() -> Path:
 
 @pytest.fixture(scope="session")
 def native_archive(front_corner_archive: Path) -> Path:
-    """``dist/FrontCorner-native.ssp``, packed from freshly built native FMUs: the same system and
-    sets as the pythonfmu archive, with units equal to its to 1e-9 (tests/native), and steps 100x
-    cheaper; the checks of a tool's reading of the SSD and its sets run on it."""
+    """``dist/FrontCorner-native.ssp`` as ``nibble build`` packs it from the current sources (the
+    build of ``front_corner_archive`` makes it when there is a C compiler): the same system and
+    sets as the pythonfmu archive, units equal to its to 1e-9 (tests/native), steps 100x cheaper;
+    the checks of a tool's reading of the SSD and its sets run on it."""
     from fmus.packaging import native_fmu
-    from nibble import dist
-    from nibble.defaults import NATIVE_DIST
-    from nibble.system import pack_native_front_corner
+    from nibble.defaults import NATIVE_SYSTEM
 
     if native_fmu.compiler() is None:
         pytest.skip("no C compiler: no native FMUs")
-    for unit in native_fmu.native_units():
-        target = NATIVE_DIST / f"{unit.model_identifier}.fmu"
-        if not target.exists() or target.stat().st_mtime < front_corner_archive.stat().st_mtime:
-            dist.build_native_fmu(unit)
-    return pack_native_front_corner()
+    if not NATIVE_SYSTEM.exists():
+        pytest.fail(f"{NATIVE_SYSTEM} is missing: run nibble build (with a C compiler)")
+    return NATIVE_SYSTEM
 
 
 @pytest.fixture
@@ -149,7 +146,8 @@ def _uses_a_module_fixture_of_its_own(item: pytest.Item) -> bool:
     )
 
 
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+@pytest.hookimpl(wrapper=True, tryfirst=True)
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> Iterator[None]:
     for item in items:
         for fixture in getattr(item, "fixturenames", ()):
             if fixture in MARKER_OF_FIXTURE:
@@ -158,6 +156,10 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
         # runs one of its tests: the module's tests that use one share a worker (--dist loadgroup).
         if item.get_closest_marker("xdist_group") is None and _uses_a_module_fixture_of_its_own(item):
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+    yield  # -m deselects, pytest-randomly shuffles
+    # The tests of 5 s or more first, each tier in its random order: the two workers then end
+    # together, not on a long test drawn last.
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
 
 
 def _starts_python(args: object) -> bool:
