@@ -156,6 +156,22 @@ def _warm(client) -> None:
     client.run(load)
 
 
+def check_timed_runs(records: list[dict[str, Any]]) -> None:
+    """Every run of a timed sweep took all its steps, afresh. A run flagged ``inaccurate`` (its
+    coupling error over the threshold: at 1 ms, some f150 speeds with the assist) took them too,
+    so it times as any other; a failed or cached one would not."""
+    from ..sweep.cache import RESULT_STATUSES
+
+    untimed = [r for r in records if r["status"] not in RESULT_STATUSES or r["cached"]]
+    if untimed:
+        cases = ", ".join(
+            f"{r['speed_mph']:g} mph: {'cached' if r['cached'] else r['status']}" for r in untimed
+        )
+        raise RuntimeError(
+            f"the timed sweep has {len(untimed)} run(s) that did not run afresh to the end: {cases}"
+        )
+
+
 def sweep_speedup(
     ssp: Path, runs: int, duration: float, step: float, worker_counts: tuple[int, ...] = (1, 2)
 ) -> list[dict[str, float]]:
@@ -176,7 +192,7 @@ def sweep_speedup(
                 records = run_specs(specs, cache, client, progress=False)
                 done = time.perf_counter()
             closed = time.perf_counter()
-        assert all(r["status"] == "complete" and not r["cached"] for r in records)
+        check_timed_runs(records)
         out.append(
             {
                 "workers": n,

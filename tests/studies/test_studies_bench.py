@@ -113,3 +113,23 @@ def test_each_bench_flag_runs_its_benchmark_into_out(flag, module, function, tmp
     monkeypatch.setattr(importlib.import_module(module), function, lambda out: called.append(out))
     assert cli.main(["bench", flag, "--out", str(tmp_path)]) == 0
     assert called == [tmp_path]
+
+
+def test_a_timed_sweep_counts_inaccurate_runs_and_refuses_failed_or_cached_ones():
+    """`nibble bench` failed on an assert when the assist made some 1 ms runs inaccurate: such a
+    run took all its steps and times as any other; a failed or cached one is named."""
+    from nibble.bench.system import check_timed_runs
+
+    done = [
+        {"speed_mph": 60.0, "status": "complete", "cached": False},
+        {"speed_mph": 70.0, "status": "inaccurate", "cached": False},
+    ]
+    check_timed_runs(done)
+    with pytest.raises(RuntimeError, match=r"2 run\(s\).*75 mph: failed, 80 mph: cached"):
+        check_timed_runs(
+            [
+                *done,
+                {"speed_mph": 75.0, "status": "failed", "cached": False},
+                {"speed_mph": 80.0, "status": "complete", "cached": True},
+            ]
+        )
