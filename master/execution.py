@@ -198,7 +198,9 @@ def _logger_for(instance: Instance, instances: dict[str, Instance]):
         name = instance_name.decode("utf-8", "replace") if instance_name else ""
         target = instances.get(name, instance)
         label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
-        text = message.decode("utf-8", "replace") if message else ""
+        # The message is a printf format (FMI 2.0, 2.1.5) that FMUs pass without arguments: its
+        # '%%' prints as '%' (an FMU escapes the '%' of an instance name so).
+        text = message.decode("utf-8", "replace").replace("%%", "%") if message else ""
         cat = category.decode("utf-8", "replace") if category else ""
         target.log.append(f"[{label}] {cat}: {text}" if cat else f"[{label}] {text}")
 

@@ -181,3 +181,15 @@ def test_an_amplitude_start_past_its_limit_is_refused_and_no_infinite_variance_i
         assert any(
             "F_rack_amplitude_start = 1e+300 is invalid: it must be <= 50000 N" in m for m in fmu.log
         ), list(fmu.log)
+
+
+@pytest.mark.parametrize("build", BUILDS)
+def test_a_logged_percent_sign_reads_as_one_in_the_masters_log(fmu_path, native_fmu, build):
+    """An FMU writes the '%' of an instance name as '%%' (its message is a printf format); the
+    master's log shows what printf prints, the name as given."""
+    with open_fmu(_fmu(fmu_path, native_fmu, "Tire", build), name="FL%s") as fmu:
+        fmu.initialize(0.0, 1.0)
+        with pytest.raises(FMICallException):
+            fmu.fmu.doStep(math.nan, 1e-3)
+        refusals = _refusals(fmu, "currentCommunicationPoint")
+    assert refusals and all("FL%s" in m and "%%" not in m for m in refusals), refusals
