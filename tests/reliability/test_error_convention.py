@@ -76,7 +76,8 @@ def test_a_bad_numeric_option_is_refused_naming_it_and_its_limits(nibble_main, t
 @pytest.mark.parametrize(
     ("setting", "message"),
     [
-        ("suspension.Ktr=-1", "suspension.Ktr = -1.0 is invalid: it must be >= "),
+        # "> 0" declares ">= default / 1e6" (fmus/common/variables.py): 1.53 MN/m / 1e6
+        ("suspension.Ktr=-1", "suspension.Ktr = -1.0 is invalid: it must be >= 1.53 N/m (declared minimum)"),
         (
             "steering.friction_model=2",
             "steering.friction_model = 2 is invalid: it must be <= 1 (declared maximum)",
