@@ -193,3 +193,43 @@ def test_a_logged_percent_sign_reads_as_one_in_the_masters_log(fmu_path, native_
             fmu.fmu.doStep(math.nan, 1e-3)
         refusals = _refusals(fmu, "currentCommunicationPoint")
     assert refusals and all("FL%s" in m and "%%" not in m for m in refusals), refusals
+
+
+#: Parameters of default 0 that had no upper limit (a zero default gets none from its scale,
+#: fmus/common/variables.py), with the limit each has now: (model, name, limit, its unit).
+ZERO_DEFAULT_LIMITS = [
+    ("Tire", "runout_amplitude", 0.01, "m"),
+    ("Tire", "R1H", 5000.0, "N"),
+    ("Tire", "T1H", 5000.0, "N"),
+    ("PlaybackTire", "runout_amplitude", 0.01, "m"),
+    ("PlaybackTire", "radial_damping", 1e5, "N.s/m"),
+    ("Suspension", "Ctr", 1e5, "N.s/m"),
+    ("Steering", "hand_inertia", 1.0, "kg.m2"),
+    ("Steering", "hand_damping", 1000.0, "N.m.s/rad"),
+    ("Steering", "hand_stiffness", 1e6, "N.m/rad"),
+    ("Steering", "F_rack_amplitude_start", 5e4, "N"),
+]
+
+
+@pytest.mark.parametrize("build", BUILDS)
+@pytest.mark.parametrize(("model", "name", "limit", "unit"), ZERO_DEFAULT_LIMITS)
+def test_a_zero_default_parameter_past_its_limit_is_refused_naming_it(
+    fmu_path, native_fmu, build, model, name, limit, unit
+):
+    """Ten times the limit: refused (native: at initialization; pythonfmu: its step) with the
+    parameter and its limit named; the limit itself is taken."""
+    for value, taken in ((limit, True), (10 * limit, False)):
+        with open_fmu(_fmu(fmu_path, native_fmu, model, build)) as fmu:
+            fmu.setup(0.0, 1.0)
+            fmu.set({name: value}, check=False)
+            try:
+                fmu.exit_initialization()
+                fmu.fmu.doStep(0.0, 1e-3)
+                refused = False
+            except (FMICallException, FMUError):
+                refused = True
+            words = [m for m in fmu.log if f"{name} = " in m and "is invalid" in m]
+        if taken:
+            assert not words, words
+        else:
+            assert refused and any(f"it must be <= {limit:g} {unit}" in m for m in words), list(fmu.log)
