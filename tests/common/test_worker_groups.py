@@ -3,6 +3,10 @@ one worker only, as each one can take seconds (a set of reference runs, a deriva
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 
@@ -37,3 +41,16 @@ def one_per_worker() -> int:
 def test_this_module_fixtures_test_is_in_this_modules_group(request, one_per_worker):
     names = {m.args[0] for m in request.node.iter_markers("xdist_group")}
     assert one_per_worker == 1 and names == {"tests/common/test_worker_groups.py"}
+
+
+@pytest.mark.subprocess
+def test_a_run_without_xdist_collects_the_grouped_tests(tmp_path):
+    """``-p no:xdist`` (one process, e.g. under a debugger): the group marker the conftest adds is
+    declared in the project's own configuration, so ``--strict-markers`` does not refuse it."""
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-p", "no:xdist", "-p", "no:randomly", "-p", "no:cacheprovider",
+         "--collect-only", "-q", __file__],
+        cwd=Path(__file__).resolve().parents[2], capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    assert "test_this_module_fixtures_test_is_in_this_modules_group" in done.stdout
