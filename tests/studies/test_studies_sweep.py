@@ -204,5 +204,7 @@ def test_a_sweep_on_one_worker_survives_its_restart(ssp, tmp_path):
     specs = sweep.sweep_specs([66.0, 68.0, 70.0, 72.0, 74.0, 76.0], [28.0], 0.6, STEP, ssp=ssp)
     with sweep.dask_client(workers=1) as client:
         (victim,) = set(client.run(os.getpid).values())
-        records, _ = _sweep_killing_a_worker(client, specs, tmp_path / "cache", victim, 1)
+        # the resubmission is said, not silent: the user sees why the study took longer
+        with pytest.warns(UserWarning, match=r"lost the input of \d+ runs .*attempt 2 of"):
+            records, _ = _sweep_killing_a_worker(client, specs, tmp_path / "cache", victim, 1)
     assert [r["key"] for r in records] == [s.key for s in specs]
