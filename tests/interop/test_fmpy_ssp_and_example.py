@@ -26,17 +26,20 @@ from nibble.nvh import SUMMARY_VARIABLES, nibble_summary
 pytestmark = pytest.mark.slow  # FMPy runs of the whole archive
 
 REPO = Path(__file__).resolve().parents[2]
-STEP, STOP = 5e-4, 4.0  # the SSD's default step (at 1 ms Jacobi is self-excited on f150)
+STEP = 5e-4  # the SSD's default step (at 1 ms Jacobi is self-excited on f150)
+#: FMPy's runs: 2 s, whose summary is within 0.1 % of 4 s's (FMPy's and ours agree to 0.04 % there)
+STOP = 2.0
+EXAMPLE_STOP = 4.0  # examples/fmpy_master.py's run
 
 
 @pytest.fixture(scope="module")
 def ours(native_archive):
     """``nibble run`` on each case, on the native build (equal to the pythonfmu one to 1e-9)."""
 
-    def summary(algorithm: str, parameter_set: str = "F150"):
+    def summary(algorithm: str, parameter_set: str = "F150", stop_time: float = STOP):
         result = run(
             native_archive,
-            stop_time=STOP,
+            stop_time=stop_time,
             step=STEP,
             algorithm=algorithm,
             parameter_set=parameter_set,
@@ -47,7 +50,7 @@ def ours(native_archive):
         assert result.status in ("complete", "inaccurate")
         return nibble_summary(result.time, result.columns)
 
-    found = {algorithm: summary(algorithm) for algorithm in ("jacobi", "gauss-seidel")}
+    found = {"jacobi": summary("jacobi"), "gauss-seidel": summary("gauss-seidel", stop_time=EXAMPLE_STOP)}
     found["jacobi", "Thesis"] = summary("jacobi", "Thesis")
     return found
 

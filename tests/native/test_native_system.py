@@ -63,12 +63,13 @@ CONTRACT = [
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("algorithm", "duration"), [("jacobi", 1.0), ("gauss-seidel", 5.0), ("iterative", 0.25)]
+    ("algorithm", "duration"), [("jacobi", 1.0), ("gauss-seidel", 2.0), ("iterative", 0.25)]
 )
 def test_the_28g_75mph_run_on_native_units_equals_the_pythonfmu_run(front_corner, algorithm, duration):
     """The default case of the SSV (28 g, 75 mph, the F150 set) at the default step, within 1e-9
-    relative on every exchanged signal; Gauss-Seidel (`nibble run`'s default) over its 5 s, and the
-    iterative scheme, which rolls every unit back with fmi2Get/SetFMUstate."""
+    relative on every exchanged signal; Gauss-Seidel (`nibble run`'s default) over 2 s (four time
+    constants of the rack-force amplitude estimator, so the assist's lag and the estimator have
+    settled), and the iterative scheme, which rolls every unit back with fmi2Get/SetFMUstate."""
     runs = {
         build: master_run(path, stop_time=duration, step=5e-4, algorithm=algorithm, record=CONTRACT)
         for build, path in front_corner.items()
