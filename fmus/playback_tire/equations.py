@@ -85,6 +85,9 @@ TREAD_MASS, _R, _MH, _RH = 6.96, 0.38195, 9.07, 0.2286
 RIGID_ROLLING_MASS_X = 2.0 * TREAD_MASS + _MH * _RH**2 / _R**2
 #: Order, force direction of each played-back harmonic.
 HARMONICS = ((1, "x"), (1, "z"), (2, "x"), (2, "z"))
+#: [N] the largest harmonic amplitude (half peak-to-peak) taken: half of Tire's 5 kN peak-to-peak
+#: R1H/T1H limit, tens of times the force variations tires are graded by.
+HARMONIC_AMPLITUDE_LIMIT = 2500.0
 
 
 def _harmonic_parameters() -> list[Param]:
@@ -94,7 +97,11 @@ def _harmonic_parameters() -> list[Param]:
         what = f"{'first' if order == 1 else 'second'}-order {'fore-aft' if axis == 'x' else 'vertical'}"
         params += [
             non_negative(
-                name, 0.0, "N", f"{what} hub-force harmonic amplitude at reference_speed (half p-p)"
+                name,
+                0.0,
+                "N",
+                f"{what} hub-force harmonic amplitude at reference_speed (half p-p); at most 2.5 kN",
+                maximum=HARMONIC_AMPLITUDE_LIMIT,
             ),
             Param(f"{name}_phase", 0.0, "rad", f"tire angle at which the {what} harmonic peaks"),
         ]

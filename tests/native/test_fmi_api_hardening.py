@@ -202,6 +202,7 @@ ZERO_DEFAULT_LIMITS = [
     ("Tire", "R1H", 5000.0, "N"),
     ("Tire", "T1H", 5000.0, "N"),
     ("PlaybackTire", "runout_amplitude", 0.01, "m"),
+    *(("PlaybackTire", name, 2500.0, "N") for name in ("Fx1", "Fz1", "Fx2", "Fz2")),
     ("PlaybackTire", "radial_damping", 1e5, "N.s/m"),
     ("Suspension", "Ctr", 1e5, "N.s/m"),
     ("Steering", "hand_inertia", 1.0, "kg.m2"),
