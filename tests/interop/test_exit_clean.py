@@ -99,7 +99,10 @@ def test_no_freed_memory_is_touched_at_exit_under_memcheck(
     tmp_path: Path, fmu_path: Callable[[str], Path]
 ) -> None:
     """One FMU and one step suffice: the first pythonfmu binary of a process is the one still
-    loaded at exit. PYTHONMALLOC=malloc lets memcheck see every allocation."""
+    loaded at exit. PYTHONMALLOC=malloc lets memcheck see every allocation. The playback tire
+    imports no scipy, so memcheck takes 12 s instead of the tire's 19 s; with the guard switched
+    off in its copy of fmus/common/slave.py it reports the same invalid read in
+    finalizePythonInterpreter as the tire."""
     valgrind = shutil.which("valgrind")
     if valgrind is None:
         pytest.skip("valgrind is not installed (apt-get install valgrind)")
@@ -107,7 +110,7 @@ def test_no_freed_memory_is_touched_at_exit_under_memcheck(
     script.write_text(PLAIN_FMPY_SCRIPT.replace("range(300)", "range(1)"))
     log = tmp_path / "memcheck.log"
     done = subprocess.run(
-        [valgrind, f"--log-file={log}", sys.executable, str(script), str(fmu_path("Tire"))],
+        [valgrind, f"--log-file={log}", sys.executable, str(script), str(fmu_path("PlaybackTire"))],
         capture_output=True,
         text=True,
         timeout=900,

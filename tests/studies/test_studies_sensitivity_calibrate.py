@@ -10,7 +10,6 @@ import pytest
 
 from master.ssp import load_system
 from nibble import sweep
-from nibble.defaults import DEFAULT_SYSTEM
 from nibble.studies import calibrate, sensitivity
 from nibble.studies import cases as studies
 
@@ -20,10 +19,10 @@ STEP = 2e-3
 
 
 @pytest.fixture(scope="module")
-def ssp():
-    if not DEFAULT_SYSTEM.exists():
-        pytest.skip("dist/FrontCorner.ssp missing: run `nibble build`")
-    return DEFAULT_SYSTEM
+def ssp(native_archive):
+    """The archive the studies take by default: the native build (equal to the pythonfmu one to
+    1e-9, tests/native); what is tested here is the studies' logic, not a build."""
+    return native_archive
 
 
 @pytest.fixture(scope="module")
