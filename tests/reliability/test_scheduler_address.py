@@ -15,6 +15,7 @@ from collections.abc import Iterator
 
 import pytest
 
+from nibble.sweep import scheduler
 from nibble.sweep.scheduler import TOTAL_TIMEOUT_S, SchedulerError, check_scheduler
 
 SWEEP = ["--speeds-mph", "60", "--imbalances-g", "28", "--duration", "0.2", "--runup", "none"]
@@ -61,7 +62,12 @@ def _serving(kind: str) -> Iterator[int]:
     ("kind", "phrase"),
     [("nobody", "nobody answers"), ("http", "not a Dask scheduler"), ("silent", "sends no Dask handshake")],
 )
-def test_a_sweep_on_an_address_without_a_scheduler_says_so_in_one_line(nibble_main, tmp_path, kind, phrase):
+def test_a_sweep_on_an_address_without_a_scheduler_says_so_in_one_line(
+    nibble_main, tmp_path, monkeypatch, kind, phrase
+):
+    # what the command says does not depend on how long it waited: a short wait for the greeting
+    # here, the check's own 3 s in the next test
+    monkeypatch.setattr(scheduler, "GREETING_TIMEOUT_S", 0.5)
     with _serving(kind) as port:
         started = time.monotonic()
         done = nibble_main(
