@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from cli_support import Completed
 from hypothesis import settings
+from worker_groups import module_fixtures_of_its_own
 
 from fmus.build_stamp import stamp_is_current
 
@@ -136,16 +137,6 @@ def nibble_main(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capfd: pytest.C
 MARKER_OF_FIXTURE = {"cli": "subprocess", "start": "subprocess", "cluster": "cluster"}
 
 
-def _uses_a_module_fixture_of_its_own(item: pytest.Item) -> bool:
-    module = getattr(getattr(item, "module", None), "__name__", None)
-    definitions = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
-    return any(
-        d.scope == "module" and getattr(d.func, "__module__", None) == module
-        for defs in definitions.values()
-        for d in defs
-    )
-
-
 @pytest.hookimpl(wrapper=True, tryfirst=True)
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> Iterator[None]:
     for item in items:
@@ -154,7 +145,7 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> Iterator[None]:
                 item.add_marker(MARKER_OF_FIXTURE[fixture])
         # A module fixture (a derivation, a set of reference runs) is made once per worker that
         # runs one of its tests: the module's tests that use one share a worker (--dist loadgroup).
-        if item.get_closest_marker("xdist_group") is None and _uses_a_module_fixture_of_its_own(item):
+        if item.get_closest_marker("xdist_group") is None and module_fixtures_of_its_own(item):
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
     yield  # -m deselects, pytest-randomly shuffles
     # The tests of 5 s or more first, each tier in its random order: the two workers then end

@@ -8,23 +8,18 @@ import sys
 from pathlib import Path
 
 import pytest
+from worker_groups import module_fixtures_of_its_own
 
 
 def test_the_tests_of_a_module_fixture_share_one_worker_group(request):
     groups: dict[str, set[str]] = {}
     checked = 0
     for item in request.session.items:
-        definitions = getattr(item, "_fixtureinfo", None)
-        if definitions is None:
-            continue
-        module = item.module.__name__
-        for defs in definitions.name2fixturedefs.values():
-            for d in defs:
-                if d.scope == "module" and getattr(d.func, "__module__", None) == module:
-                    names = {m.args[0] for m in item.iter_markers("xdist_group")}
-                    assert names, f"{item.nodeid} uses the module fixture {d.argname} and has no worker group"
-                    groups.setdefault(f"{module}.{d.argname}", set()).update(names)
-                    checked += 1
+        for fixture in module_fixtures_of_its_own(item):
+            names = {m.args[0] for m in item.iter_markers("xdist_group")}
+            assert names, f"{item.nodeid} uses the module fixture {fixture} and has no worker group"
+            groups.setdefault(f"{item.module.__name__}.{fixture}", set()).update(names)
+            checked += 1
     assert checked, "no test with a module fixture collected (this module has one)"
     # each fixture's tests in one group, unless a derivation's group already holds some
     split = {
