@@ -116,10 +116,9 @@ def run_target(binary: Path, unit: Unit, target: str, seconds: float) -> dict[st
     seeds = CORPUS / target / unit.model_identifier
     artifacts = binary.parent / f"{target}-"
     options = [f"-max_total_time={seconds:g}", "-print_final_stats=1", "-timeout=10", "-rss_limit_mb=2048"]
-    regressions = sorted((REGRESSIONS / unit.model_identifier).glob(f"{target}-*"))
-    if regressions:  # libFuzzer reads seeds from folders: the findings' inputs go in with the seeds
-        for found in regressions:
-            shutil.copyfile(found, work_corpus / found.name)
+    # libFuzzer reads seeds from folders: the findings' inputs go in with the seeds
+    for found in sorted((REGRESSIONS / unit.model_identifier).glob(f"{target}-*")):
+        shutil.copyfile(found, work_corpus / found.name)
     command = [str(binary), *options, f"-artifact_prefix={artifacts}", str(work_corpus), str(seeds)]
     for stale in (*binary.parent.glob(f"{target}-crash-*"), *binary.parent.glob(f"{target}-leak-*")):
         stale.unlink()  # an earlier run's finding is no finding of this one

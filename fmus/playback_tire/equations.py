@@ -100,7 +100,8 @@ def _harmonic_parameters() -> list[Param]:
                 name,
                 0.0,
                 "N",
-                f"{what} hub-force harmonic amplitude at reference_speed (half p-p); at most 2.5 kN",
+                f"{what} hub-force harmonic amplitude at reference_speed (half p-p);"
+                f" at most {HARMONIC_AMPLITUDE_LIMIT / 1000:g} kN",
                 maximum=HARMONIC_AMPLITUDE_LIMIT,
             ),
             Param(f"{name}_phase", 0.0, "rad", f"tire angle at which the {what} harmonic peaks"),

@@ -47,7 +47,7 @@ def test_each_input_that_once_crashed_a_target_runs_clean(harness):
     found = sorted(harness.REGRESSIONS.glob("*/*-*"))
     assert found, "no regression inputs"
     for unit in native_fmu.native_units():
-        for target in ("state", "calls"):
+        for target in harness.TARGETS:
             inputs = sorted((harness.REGRESSIONS / unit.model_identifier).glob(f"{target}-*"))
             if inputs:
                 binary = harness.build_target(unit, target, harness.clang())
