@@ -15,11 +15,9 @@ from . import defaults
 from .run import RunRequest, run_command
 
 
-def run_default_case(out_dir: Path, supervise: bool = False) -> int:
-    if not defaults.DEFAULT_SYSTEM.exists():
-        print(f"{defaults.DEFAULT_SYSTEM} is missing: run `nibble build` first")
-        return 2
-    request = RunRequest(
+def default_case_request(out_dir: Path) -> RunRequest:
+    """The run ``make demo`` makes, its files in ``out_dir``."""
+    return RunRequest(
         speed_mph=defaults.SPEED_MPH,
         imbalance_g=defaults.IMBALANCE_G,
         duration=defaults.DURATION_S,
@@ -27,4 +25,10 @@ def run_default_case(out_dir: Path, supervise: bool = False) -> int:
         out=Path(out_dir) / "run.csv",
         command_line="nibble demo",
     )
-    return run_command(request, supervise=supervise)
+
+
+def run_default_case(out_dir: Path, supervise: bool = False) -> int:
+    if not defaults.DEFAULT_SYSTEM.exists():
+        print(f"{defaults.DEFAULT_SYSTEM} is missing: run `nibble build` first")
+        return 2
+    return run_command(default_case_request(out_dir), supervise=supervise)

@@ -184,3 +184,22 @@ def test_a_second_run_on_a_held_output_is_refused_at_once_and_the_first_complete
     assert np.all(np.diff(content.time) > 0)
     assert json.loads(out.with_name("run.csv.json").read_text())["status"] == "complete"
     assert not lock.exists()
+
+
+def test_what_make_demo_writes_is_ignored_by_git():
+    """``make demo`` regenerates its time series, status file, summary and plot in results/: a
+    checkout stays clean after it (the ignore list once missed its summary and plot)."""
+    import shutil
+    import subprocess
+
+    from nibble.demo import default_case_request
+
+    git = shutil.which("git")
+    repo = Path(__file__).resolve().parents[2]
+    if git is None or not (repo / ".git").exists():
+        pytest.skip("not a git checkout")
+    outputs = [str(p.relative_to(repo)) for p in default_case_request(repo / "results").outputs]
+    done = subprocess.run(
+        [git, "check-ignore", "--no-index", *outputs], cwd=repo, capture_output=True, text=True
+    )
+    assert sorted(done.stdout.split()) == sorted(outputs), done.stdout + done.stderr
