@@ -1,6 +1,6 @@
 """A process that loaded, stepped and freed the three FMUs exits 0.
 
-Without the guard in ``fmus/common/slave.py`` (``guard_export_layer_exit``), pythonfmu 0.7.0's
+Without the guard in ``fmus/common/exit_guard.py`` (``guard_export_layer_exit``), pythonfmu 0.7.0's
 binary released an already freed heap block at process exit, after the script had finished, and
 glibc aborted ("corrupted double-linked list", exit status 134) in 1 % to 44 % of the runs of the
 script below, depending on the heap layout. The cause and the fix are in docs/THIRD_PARTY_TOOLS.md
@@ -101,7 +101,7 @@ def test_no_freed_memory_is_touched_at_exit_under_memcheck(
     """One FMU and one step suffice: the first pythonfmu binary of a process is the one still
     loaded at exit. PYTHONMALLOC=malloc lets memcheck see every allocation. The playback tire
     imports no scipy, so memcheck takes 12 s instead of the tire's 19 s; with the guard switched
-    off in its copy of fmus/common/slave.py it reports the same invalid read in
+    off in its copy of fmus/common/exit_guard.py it reports the same invalid read in
     finalizePythonInterpreter as the tire."""
     valgrind = shutil.which("valgrind")
     if valgrind is None:
@@ -121,3 +121,28 @@ def test_no_freed_memory_is_touched_at_exit_under_memcheck(
     assert done.returncode == 0, done.stderr[-3000:]
     assert "ERROR SUMMARY" in report  # memcheck ran to the end of the process
     assert "finalizePythonInterpreter" not in report, report[-6000:]
+
+
+@pytest.mark.subprocess
+@pytest.mark.slow
+def test_toy_fmus_of_the_master_tests_carry_the_same_guard(tmp_path: Path) -> None:
+    """The master's toy FMUs ship ``fmus/common/exit_guard.py`` and call it as the units do: the
+    stock ``ecos`` CLI, which exits normally, runs them in the engine tests."""
+    import importlib.util
+
+    toy_system = Path(__file__).resolve().parent.parent / "master" / "toy" / "toy_system.py"
+    spec = importlib.util.spec_from_file_location("nibble_exit_clean_toy_system", toy_system)
+    toy = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(toy)
+    fmus = toy.build_toy_fmus(tmp_path / "fmus")
+    script = tmp_path / "load_step_free.py"
+    script.write_text(PLAIN_FMPY_SCRIPT)
+    done = subprocess.run(
+        [sys.executable, str(script), *map(str, fmus.values())],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.strip().splitlines()[-1] == f"mapped after free: {len(fmus)}", done.stdout

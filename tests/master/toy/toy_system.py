@@ -17,6 +17,8 @@ import numpy as np
 from scipy.linalg import expm
 
 TOY_DIR = Path(__file__).resolve().parent
+#: Shipped in both toy FMUs: pythonfmu's exit abort is guarded against as in the units' FMUs.
+EXIT_GUARD = TOY_DIR.parents[2] / "fmus" / "common" / "exit_guard.py"
 
 PARAMETERS = {
     "a.m1": 1.0,
@@ -49,10 +51,11 @@ def build_toy_fmus(dest: Path, state: bool = True) -> dict[str, Path]:
 def _build_toy_fmus_here(dest: Path, state: bool) -> None:
     from pythonfmu.builder import FmuBuilder
 
+    sys.path.insert(0, str(EXIT_GUARD.parent))  # the builder imports the scripts, as the FMU will
     for script in ("toy_mass_a.py", "toy_mass_b.py"):
         FmuBuilder.build_FMU(
             TOY_DIR / script,
-            project_files=[TOY_DIR / "toy_variables.py"],
+            project_files=[TOY_DIR / "toy_variables.py", EXIT_GUARD],
             dest=dest,
             canGetAndSetFMUstate=state,
             canSerializeFMUstate=state,

@@ -1,5 +1,6 @@
 """The variable declarations both toy FMUs make (shipped in each as a project file)."""
 
+from exit_guard import guard_export_layer_exit
 from pythonfmu import Fmi2Causality, Fmi2Variability, Real
 
 
@@ -17,12 +18,18 @@ def declare_reals(slave, parameters: dict, inputs: tuple = (), outputs: tuple = 
 
 
 class ToyFmu:
-    """What both toy FMUs share: the author, and fmi2Get/SetFMUstate of the attributes named in
-    ``STATE`` (pythonfmu's default saves the registered variables only, not private state such
-    as a step counter)."""
+    """What both toy FMUs share: the author, the guard against pythonfmu's abort at process exit
+    (as in the units' FMUs: without it a C host that exits normally could abort after its run,
+    depending on the heap layout), and fmi2Get/SetFMUstate of the attributes named in ``STATE``
+    (pythonfmu's default saves the registered variables only, not private state such as a step
+    counter)."""
 
     author = "nibble"
     STATE: tuple[str, ...] = ()
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        guard_export_layer_exit(self.resources)
 
     def _get_fmu_state(self):
         return {name: getattr(self, name) for name in self.STATE}
