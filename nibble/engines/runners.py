@@ -177,9 +177,10 @@ def _run_c_host(
         "spec.txt",
         "out.bin",
     ]
-    # Even with Python started first, a pythonfmu FMU set now and then dies of heap corruption
-    # under load (seen once in a full test run): a rerun is a deterministic recomputation.
-    done = _run_host(command, HOST_ENGINE[name], timeout, work, crash_retries=1)
+    # No rerun after a crash: Python is started before any FMU (start_python) and the host
+    # leaves without exit handlers (leave), which removes both causes of pythonfmu's heap
+    # corruption that used to kill it after its work was done (docs/THIRD_PARTY_TOOLS.md).
+    done = _run_host(command, HOST_ENGINE[name], timeout, work)
     table = _read_table(work / "out.bin", n_steps, [key for key, _c, _v in recorded])
     return EngineRun(table, _stepping_seconds(done.stdout))
 

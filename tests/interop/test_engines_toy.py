@@ -19,6 +19,7 @@ import pytest
 
 from master.simulation import run as master_run
 from nibble.engines import EngineError, ecos_cli_program, run_ssp_with
+from nibble.engines.programs import _c_compiler, host_program
 from nibble.hostenv import merged_environment
 
 pytestmark = pytest.mark.interop  # libcosim and Ecos run the toy SSP
@@ -176,3 +177,49 @@ def test_bad_requests_name_what_is_wrong(toy_ssp):
         run_ssp_with("omsimulator", toy_ssp, STOP, STEP, None, RECORD)
     with pytest.raises(EngineError, match="Integer"):
         run_ssp_with("ecos", toy_ssp, STOP, STEP, {"a.fail_after_steps": 2.5}, RECORD)
+
+
+#: A library whose destructor notes in $EXIT_PROBE_FILE which program ran its exit handlers
+#: (a line per process: Ecos unpacks the archives with `unzip` child processes).
+EXIT_PROBE_SOURCE = r"""
+#define _GNU_SOURCE
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+__attribute__((destructor)) static void note_exit_handlers(void) {
+    const char* path = getenv("EXIT_PROBE_FILE");
+    FILE* file = path ? fopen(path, "a") : NULL;
+    if (file) { fprintf(file, "%s\n", program_invocation_short_name); fclose(file); }
+}
+"""
+
+
+def _programs_that_ran_exit_handlers(marker: Path) -> list[str]:
+    return marker.read_text().split() if marker.exists() else []
+
+
+HOST_OF_ENGINE = {"libcosim": "libcosim_host", "ecos": "ecos_host"}
+
+
+@pytest.mark.parametrize("engine", ["libcosim", "ecos"])
+def test_host_program_leaves_without_exit_handlers(engine, toy_ssp, tmp_path, monkeypatch):
+    """Our C hosts end by _exit once their output is written: at exit() a pythonfmu FMU binary
+    without our guard releases its interpreter guard twice and may abort the host after its
+    run (docs/THIRD_PARTY_TOOLS.md, "Process exit"). Library destructors, run by exit() after
+    the atexit handlers, are the probe."""
+    probe = tmp_path / "exit_probe.so"
+    source = tmp_path / "exit_probe.c"
+    source.write_text(EXIT_PROBE_SOURCE)
+    subprocess.run([_c_compiler(), "-shared", "-fPIC", "-o", str(probe), str(source)], check=True)
+    host_program(HOST_OF_ENGINE[engine])  # built first: the compiler must run without the probe
+    marker = tmp_path / "exit_handlers.txt"
+    monkeypatch.setenv("LD_PRELOAD", str(probe))
+    monkeypatch.setenv("EXIT_PROBE_FILE", str(marker))
+    # The probe sees a normal exit (so its silence below means something).
+    subprocess.run(["true"], env=merged_environment(), check=True)
+    assert _programs_that_ran_exit_handlers(marker) == ["true"]
+
+    result = run_ssp_with(engine, toy_ssp, 0.01, STEP, None, ["a.x1"])
+    np.testing.assert_allclose(result["a.x1"], _jacobi_reference(SSV_PARAMETERS)[:11, 0], rtol=0, atol=1e-11)
+    host = host_program(HOST_OF_ENGINE[engine]).name
+    assert host not in _programs_that_ran_exit_handlers(marker)

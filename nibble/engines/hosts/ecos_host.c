@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
     double (*do_step)(void*, size_t) = sym("ecos_simulation_step");
 
     FILE* spec = fopen(argv[5], "r");
-    if (!spec) { perror(argv[5]); return 1; }
+    if (!spec) { perror(argv[5]); leave(1); }
     char kind[8], type[8], id[2048], value[256];
     char** record = NULL;
     size_t n_record = 0;
@@ -31,12 +31,12 @@ int main(int argc, char** argv) {
         } else if (strcmp(kind, "rec") == 0 && fscanf(spec, "%2047s", id) == 1) {
             record = realloc(record, (n_record + 1) * sizeof(char*));
             record[n_record++] = strdup(id);
-        } else { fprintf(stderr, "malformed spec file %s\n", argv[5]); return 1; }
+        } else { fprintf(stderr, "malformed spec file %s\n", argv[5]); leave(1); }
     }
     fclose(spec);
 
     FILE* out = fopen(argv[6], "wb");
-    if (!out) { perror(argv[6]); return 1; }
+    if (!out) { perror(argv[6]); leave(1); }
     double* row = malloc((n_record + 1) * sizeof(double));
     if (!((bool (*)(void*, double, const char*))sym("ecos_simulation_init"))(sim, 0.0, NULL))
         fail("initialising", argv[2]);
@@ -46,11 +46,11 @@ int main(int argc, char** argv) {
         row[0] = k == 0 ? 0.0 : do_step(sim, 1);
         for (size_t i = 0; i < n_record; ++i)
             if (!get_real(sim, record[i], &row[i + 1])) fail("reading", record[i]);
-        if (fwrite(row, sizeof(double), n_record + 1, out) != n_record + 1) { perror(argv[6]); return 1; }
+        if (fwrite(row, sizeof(double), n_record + 1, out) != n_record + 1) { perror(argv[6]); leave(1); }
     }
     if (n_steps > 0) printf("stepping_seconds %.9f\n", monotonic_seconds() - started);
-    if (fclose(out) != 0) { perror(argv[6]); return 1; }
+    if (fclose(out) != 0) { perror(argv[6]); leave(1); }
     if (!((bool (*)(void*))sym("ecos_simulation_terminate"))(sim)) fail("terminating", argv[2]);
     ((void (*)(void*))sym("ecos_simulation_destroy"))(sim);
-    return 0;
+    leave(0);
 }

@@ -9,7 +9,7 @@ static int slave_index(slave_info* infos, int n, const char* name) {
     for (int i = 0; i < n; ++i)
         if (strcmp(infos[i].name, name) == 0) return infos[i].index;
     fprintf(stderr, "the SSP has no component named %s\n", name);
-    exit(2);
+    leave(2);
 }
 
 int main(int argc, char** argv) {
@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
     int (*observe)(void*, int, int, uint32_t) = sym("cosim_observer_start_observing");
 
     FILE* spec = fopen(argv[5], "r");
-    if (!spec) { perror(argv[5]); return 1; }
+    if (!spec) { perror(argv[5]); leave(1); }
     char kind[8], type[8], component[1024], value[256];
     unsigned vr;
     int* rec_slave = NULL;
@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
             rec_vr[n_record] = vr;
             if (observe(observer, rec_slave[n_record], 0 /* real */, vr) < 0) fail("observing", component);
             ++n_record;
-        } else { fprintf(stderr, "malformed spec file %s\n", argv[5]); return 1; }
+        } else { fprintf(stderr, "malformed spec file %s\n", argv[5]); leave(1); }
     }
     fclose(spec);
 
@@ -78,12 +78,12 @@ int main(int argc, char** argv) {
         int64_t got = samples(observer, rec_slave[i], rec_vr[i], 0, n_rows, values, steps, times);
         if (got != (int64_t)n_rows) {
             fprintf(stderr, "libcosim returned %lld of %zu samples\n", (long long)got, n_rows);
-            return 2;
+            leave(2);
         }
         for (size_t k = 0; k < n_rows; ++k) {
             if (steps[k] != (int64_t)k) {
                 fprintf(stderr, "sample %zu is of step %lld\n", k, (long long)steps[k]);
-                return 2;
+                leave(2);
             }
             table[k * (n_record + 1)] = times[k] * 1e-9;
             table[k * (n_record + 1) + i + 1] = values[k];
@@ -93,8 +93,8 @@ int main(int argc, char** argv) {
         for (size_t k = 0; k < n_rows; ++k) table[k] = k * step_ns * 1e-9;
     FILE* out = fopen(argv[6], "wb");
     if (!out || fwrite(table, sizeof(double), n_rows * (n_record + 1), out) != n_rows * (n_record + 1)
-        || fclose(out) != 0) { perror(argv[6]); return 1; }
+        || fclose(out) != 0) { perror(argv[6]); leave(1); }
     ((int (*)(void*))sym("cosim_observer_destroy"))(observer);
     ((int (*)(void*))sym("cosim_execution_destroy"))(ex);
-    return 0;
+    leave(0);
 }
