@@ -20,8 +20,9 @@ FMU state: ``fmi2GetFMUstate`` captures time, the full state vector, inputs, par
 last outputs, so a rollback (iterative coupling) restores the unit exactly.
 
 Process exit: pythonfmu 0.7.0's binary corrupts the heap at the exit of any process that still
-has it loaded (Linux); each instantiation therefore calls :func:`guard_export_layer_exit`, which
-makes that harmless (the cause is explained there and in docs/THIRD_PARTY_TOOLS.md).
+has it loaded (Linux); each instantiation therefore calls
+:func:`.exit_guard.guard_export_layer_exit`, which makes that harmless (the cause is explained
+there and in docs/THIRD_PARTY_TOOLS.md).
 """
 
 from __future__ import annotations

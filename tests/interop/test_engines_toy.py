@@ -9,13 +9,13 @@ outputs to the inputs before the first step and couple with the previous step's 
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
+from toy_support import toy  # tests/toy_support.py
 
 from master.simulation import run as master_run
 from nibble.engines import EngineError, ecos_cli_program, run_ssp_with
@@ -24,7 +24,6 @@ from nibble.hostenv import merged_environment
 
 pytestmark = pytest.mark.interop  # libcosim and Ecos run the toy SSP
 
-TOY_DIR = Path(__file__).resolve().parent.parent / "master" / "toy"
 STEP = 1e-3
 STOP = 0.5
 N_STEPS = 500
@@ -46,14 +45,6 @@ CHANGED_PARAMETERS = {
 }
 
 
-def _load_toy_system():
-    spec = importlib.util.spec_from_file_location("nibble_interop_toy_system", TOY_DIR / "toy_system.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-toy = _load_toy_system()
 # Every parameter of the toy (the owner of tests/master/toy may add some): ours over its defaults.
 SSV_PARAMETERS = {**toy.PARAMETERS, **CHANGED_PARAMETERS}
 
@@ -198,9 +189,6 @@ def _programs_that_ran_exit_handlers(marker: Path) -> list[str]:
     return marker.read_text().split() if marker.exists() else []
 
 
-HOST_OF_ENGINE = {"libcosim": "libcosim_host", "ecos": "ecos_host"}
-
-
 @pytest.mark.parametrize("engine", ["libcosim", "ecos"])
 def test_host_program_leaves_without_exit_handlers(engine, toy_ssp, tmp_path, monkeypatch):
     """Our C hosts end by _exit once their output is written: at exit() a pythonfmu FMU binary
@@ -211,7 +199,7 @@ def test_host_program_leaves_without_exit_handlers(engine, toy_ssp, tmp_path, mo
     source = tmp_path / "exit_probe.c"
     source.write_text(EXIT_PROBE_SOURCE)
     subprocess.run([_c_compiler(), "-shared", "-fPIC", "-o", str(probe), str(source)], check=True)
-    host_program(HOST_OF_ENGINE[engine])  # built first: the compiler must run without the probe
+    host = host_program(f"{engine}_host").name  # built first: the compiler must run without the probe
     marker = tmp_path / "exit_handlers.txt"
     monkeypatch.setenv("LD_PRELOAD", str(probe))
     monkeypatch.setenv("EXIT_PROBE_FILE", str(marker))
@@ -221,5 +209,4 @@ def test_host_program_leaves_without_exit_handlers(engine, toy_ssp, tmp_path, mo
 
     result = run_ssp_with(engine, toy_ssp, 0.01, STEP, None, ["a.x1"])
     np.testing.assert_allclose(result["a.x1"], _jacobi_reference(SSV_PARAMETERS)[:11, 0], rtol=0, atol=1e-11)
-    host = host_program(HOST_OF_ENGINE[engine]).name
     assert host not in _programs_that_ran_exit_handlers(marker)

@@ -26,6 +26,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from toy_support import toy  # tests/toy_support.py
 
 #: Load, initialise, step and free every FMU given on the command line, then exit normally.
 #: The last line reports how many of the FMU binaries are still mapped after fmi2FreeInstance
@@ -128,12 +129,6 @@ def test_no_freed_memory_is_touched_at_exit_under_memcheck(
 def test_toy_fmus_of_the_master_tests_carry_the_same_guard(tmp_path: Path) -> None:
     """The master's toy FMUs ship ``fmus/common/exit_guard.py`` and call it as the units do: the
     stock ``ecos`` CLI, which exits normally, runs them in the engine tests."""
-    import importlib.util
-
-    toy_system = Path(__file__).resolve().parent.parent / "master" / "toy" / "toy_system.py"
-    spec = importlib.util.spec_from_file_location("nibble_exit_clean_toy_system", toy_system)
-    toy = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(toy)
     fmus = toy.build_toy_fmus(tmp_path / "fmus")
     script = tmp_path / "load_step_free.py"
     script.write_text(PLAIN_FMPY_SCRIPT)

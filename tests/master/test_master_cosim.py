@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from toy_support import toy  # tests/master/toy_support.py, shared with conftest.py
+from toy_support import toy  # tests/toy_support.py, shared with conftest.py
 
 from master.errors import DivergenceError, FMUError, MasterError, ParameterError
 from master.observers import read_csv, status_path

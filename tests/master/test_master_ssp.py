@@ -7,7 +7,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from toy_support import toy  # tests/master/toy_support.py, shared with conftest.py
+from toy_support import toy  # tests/toy_support.py, shared with conftest.py
 
 from master.errors import SystemStructureError, UnsafeInputError
 from master.safety import ArchiveLimits, check_fmu_archive, parse_xml
